@@ -1,0 +1,54 @@
+cmake_minimum_required(VERSION 3.20)
+# HDF5's CMake probe compiles C, so C must be enabled next to CXX.
+project(dem LANGUAGES C CXX VERSION 0.1.0)
+
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(DEM_NATIVE "Tune for the build machine (-march=native)" OFF)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(OpenMP REQUIRED)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(yaml-cpp REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(fmt REQUIRED)
+
+# -ffp-contract=off: the vectorised body and the scalar tail of a loop must round
+# identically, otherwise the bits depend on where a thread's chunk starts.
+set(DEM_FLAGS -O3 -ffp-contract=off -fno-math-errno -Wall -Wextra -Wno-missing-field-initializers)
+if(DEM_NATIVE)
+  list(APPEND DEM_FLAGS -march=native)
+endif()
+string(REPLACE ";" " " DEM_FLAGS_STR "${DEM_FLAGS}")
+
+# The revision is regenerated at every build, the header only rewritten when it changes.
+add_custom_target(dem_revision ALL
+  COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_SOURCE_DIR} -DOUT=${CMAKE_BINARY_DIR}/generated/revision.hpp
+          -P ${CMAKE_SOURCE_DIR}/cmake/revision.cmake
+  BYPRODUCTS ${CMAKE_BINARY_DIR}/generated/revision.hpp)
+
+file(GLOB_RECURSE DEM_LIB_SOURCES CONFIGURE_DEPENDS solver/*.cpp)
+list(FILTER DEM_LIB_SOURCES EXCLUDE REGEX "solver/app/")
+add_library(demcore STATIC ${DEM_LIB_SOURCES})
+add_dependencies(demcore dem_revision)
+target_include_directories(demcore PUBLIC solver ${CMAKE_BINARY_DIR}/generated)
+target_compile_options(demcore PUBLIC ${DEM_FLAGS})
+target_compile_definitions(demcore PUBLIC
+  DEM_COMPILER="${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}"
+  DEM_FLAGS="${DEM_FLAGS_STR}"
+  DEM_VERSION="${PROJECT_VERSION}")
+target_link_libraries(demcore PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX hdf5::hdf5 yaml-cpp fmt::fmt)
+
+add_executable(dem solver/app/main.cpp)
+target_link_libraries(dem PRIVATE demcore CLI11::CLI11)
+
+add_executable(bench_dense bench/bench_dense.cpp)
+target_link_libraries(bench_dense PRIVATE demcore CLI11::CLI11)
+
+enable_testing()
+add_subdirectory(tests/cpp)

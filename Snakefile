@@ -1,0 +1,16 @@
+import sys
+
+configfile: "studies/config.yaml"
+
+# shell: rules inherit PATH, where another python3 may come first; this is the one running us.
+PY = sys.executable
+
+include: "studies/common.smk"
+include: "solver/solver.smk"
+include: "studies/compaction.smk"
+include: "figures/figures.smk"
+
+
+rule all:
+    input:
+        figure_file(PROFILE, "fig03_compaction.pdf"),

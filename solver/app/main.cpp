@@ -1,0 +1,91 @@
+// dem: scene file in, HDF5 run file out.
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <iostream>
+
+#include <fmt/format.h>
+
+#include "io/run_record.hpp"
+#include "revision.hpp"
+#include "scene/schema.hpp"
+#include "stages/simulation.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"dem: a DEM solver for die compaction and unconfined compression of wet iron-ore "
+               "compacts (He et al. 2015).\nExit codes: 0 ok, 1 usage or I/O error, 2 invalid "
+               "scene, 3 numerical instability."};
+  app.set_version_flag("--version", std::string(DEM_VERSION) + " (" + DEM_GIT_REVISION + ")");
+  app.require_subcommand(1);
+
+  std::string scene_path, out_path;
+  int threads = 1;
+  bool quiet = false;
+  long long seed = -1;
+  auto* run = app.add_subcommand("run", "Run every stage of a scene and write one HDF5 file");
+  run->add_option("scene", scene_path, "Scene file (YAML); keys: `dem keys`")->required();
+  run->add_option("-o,--output", out_path, "Output HDF5 file")->required();
+  run->add_option("-t,--threads", threads, "OpenMP threads")->check(CLI::Range(1, 256));
+  run->add_flag("-q,--quiet", quiet, "No progress line (the summary line stays)");
+  run->add_option("--seed", seed, "Override the scene's seed")->check(CLI::Range(0LL, 4294967295LL));
+
+  auto* check = app.add_subcommand("check", "Validate a scene and print its time steps, then exit");
+  check->add_option("scene", scene_path, "Scene file (YAML)")->required();
+
+  app.add_subcommand("keys", "Print the reference of every scene key (Markdown)");
+
+  CLI11_PARSE(app, argc, argv);
+
+  std::string cmd;
+  for (int k = 0; k < argc; ++k) cmd += (k ? " " : "") + std::string(argv[k]);
+
+  try {
+    if (app.got_subcommand("keys")) {
+      std::cout << dem::schema_markdown();
+      return 0;
+    }
+    dem::Scene scene = dem::load_scene(scene_path);
+    if (seed >= 0) scene.seed = static_cast<std::uint64_t>(seed);
+    if (app.got_subcommand("check")) {
+      dem::Simulation sim(scene);
+      for (const auto& st : scene.stages) {
+        const dem::Real s = st.type == "fill" ? 1.0 : st.mass_scaling;
+        const auto cs = sim.critical(s);
+        fmt::print("{:<10} mass_scaling {:<8g} dt {:.4g} s = {:g} x dt_crit {:.4g} s ({}; Rayleigh "
+                   "{:.4g} s, contact {:.4g} s)\n",
+                   st.name, s, scene.dt_fraction * cs.dt_crit, scene.dt_fraction, cs.dt_crit,
+                   cs.limiting, cs.rayleigh, cs.contact);
+      }
+      fmt::print("scene ok\n");
+      return 0;
+    }
+    dem::RunOptions opt;
+    opt.threads = threads;
+    opt.progress = !quiet && isatty(STDERR_FILENO);
+    opt.command_line = cmd;
+    dem::Simulation sim(scene, opt);
+    dem::RunRecord rec = sim.run();
+    dem::write_run_hdf5(rec, out_path);
+    std::string stages;
+    for (const auto& st : rec.stages) {
+      const auto& c = st.ts.cols;
+      const std::size_t last = st.ts.rows() - 1;
+      stages += fmt::format("  {} {} steps ({}, packing {:.4f}, p_top {:.4g} MPa)", st.name,
+                            static_cast<long>(st.num_attrs.at("steps")), st.str_attrs.at("stop_reason"),
+                            c[9][last], c[8][last] / 1e6);
+    }
+    fmt::print("dem: {} particles, {} threads, {:.2f} s wall ->{} -> {}\n",
+               sim.system().p.size(), threads, rec.num_attrs.at("wall_time_s"), stages, out_path);
+    return 0;
+  } catch (const dem::SceneError& e) {
+    fmt::print(stderr, "dem: invalid scene: {}\n", e.what());
+    return 2;
+  } catch (const dem::InstabilityError& e) {
+    fmt::print(stderr, "dem: stopped, no output written: {}\n", e.what());
+    return 3;
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "dem: error: {}\n", e.what());
+    return 1;
+  }
+}

@@ -1,0 +1,54 @@
+#pragma once
+// Cell grid + half Verlet list with a skin. A pair (i < j) is listed when
+// |x_j - x_i| < R_i + R_j + skin + reach, reach being how far beyond contact
+// the enabled effects act (0 without bridges). The list is rebuilt only when a
+// particle has moved more than half the skin since the last build; each build
+// also re-sorts the particles in cell order so that neighbours sit close in memory.
+#include <vector>
+
+#include "core/particles.hpp"
+
+namespace dem {
+
+struct PairList {
+  std::vector<Index> i, j;      // i < j; sorted by i, rows contiguous
+  std::vector<Real> rsum;       // R_i + R_j [m]
+  std::vector<Real> r_star;     // R_i R_j/(R_i + R_j) [m]
+  std::vector<Real> inv_msum;   // 1/m_i + 1/m_j of the (scaled) inertia [1/kg]
+  // Gather order, fixed by the list and independent of the thread count:
+  std::vector<Index> first_start;   // pairs with i as first: [first_start[i], first_start[i+1])
+  std::vector<Index> second_start;  // entries of second_pair with i as second
+  std::vector<Index> second_pair;   // pair indices, ascending within each particle
+  std::size_t size() const { return i.size(); }
+};
+
+class VerletList {
+ public:
+  VerletList(Real skin, Real reach) : skin_(skin), reach_(reach) {}
+
+  Real skin() const { return skin_; }
+  Real reach() const { return reach_; }
+  long builds() const { return builds_; }
+
+  /// True when some particle moved more than skin/2 since the last build.
+  bool needs_rebuild(const Particles& p) const;
+
+  /// Sort particles in cell order (returns the permutation applied, see
+  /// Particles::permute) and build the list.
+  std::vector<Index> build(Particles& p, PairList& out);
+
+  /// Per-pair inverse-mass constants after the mass scaling changed.
+  static void refresh_masses(const Particles& p, PairList& out);
+
+ private:
+  Real skin_;
+  Real reach_;
+  long builds_ = 0;
+  std::vector<Vec3> x_build_;
+};
+
+/// All pairs within the cutoff by the O(N^2) definition; for tests.
+std::vector<std::pair<std::int64_t, std::int64_t>> brute_force_pairs(const Particles& p, Real skin,
+                                                                     Real reach);
+
+}  // namespace dem

@@ -1,0 +1,395 @@
+#include "scene/scene.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <fmt/format.h>
+
+#include "scene/schema.hpp"
+
+namespace dem {
+
+namespace {
+
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> d(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) d[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t prev = d[0];
+    d[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t t = d[j];
+      d[j] = std::min({d[j] + 1, d[j - 1] + 1, prev + (a[i - 1] != b[j - 1])});
+      prev = t;
+    }
+  }
+  return d[b.size()];
+}
+
+std::string suggest(const std::string& key, const std::vector<std::string>& allowed) {
+  std::string best;
+  std::size_t bd = 1000;
+  for (const auto& a : allowed) {
+    const std::size_t d = edit_distance(key, a);
+    if (d < bd) {
+      bd = d;
+      best = a;
+    }
+  }
+  return bd <= std::max<std::size_t>(2, key.size() / 3) ? fmt::format(" (did you mean '{}'?)", best)
+                                                       : "";
+}
+
+std::string join(const std::vector<std::string>& v) {
+  std::string o;
+  for (std::size_t k = 0; k < v.size(); ++k) o += (k ? ", " : "") + v[k];
+  return o;
+}
+
+std::string show(const YAML::Node& n) {
+  if (n.IsScalar()) return "'" + n.Scalar() + "'";
+  YAML::Emitter e;
+  e << YAML::Flow << n;
+  return e.c_str();
+}
+
+YAML::Node undefined() {
+  const YAML::Node null_node;
+  return null_node["absent"];  // const lookup in a null node: an undefined node
+}
+
+/// One mapping of the scene, read against the schema section `section`.
+class Section {
+ public:
+  Section(YAML::Node node, std::string section, std::string path, std::vector<std::string>& errs)
+      : node_(std::move(node)), section_(std::move(section)), path_(std::move(path)), errs_(errs) {
+    if (node_ && !node_.IsNull() && !node_.IsMap()) {
+      errs_.push_back(fmt::format("'{}' must be a mapping of keys, got {}", path_, show(node_)));
+      node_ = YAML::Node();
+    }
+  }
+
+  bool has(const std::string& key) {
+    used_.push_back(key);
+    const YAML::Node& cn = node_;
+    return cn && cn.IsMap() && cn[key] && !cn[key].IsNull();
+  }
+
+  double number(const std::string& key, double fallback = 0) {
+    const KeySpec& s = spec(key);
+    YAML::Node v = value(s);
+    if (!v) return default_number(s, fallback);
+    double x;
+    if (!to_number(v, x)) {
+      errs_.push_back(fmt::format("{} = {} is not a number; allowed: {} ({})", where(key), show(v),
+                                  describe_range(s), s.doc));
+      return fallback;
+    }
+    check_range(s, key, x, show(v));
+    return x;
+  }
+
+  long integer(const std::string& key) {
+    const KeySpec& s = spec(key);
+    YAML::Node v = value(s);
+    if (!v) return static_cast<long>(default_number(s, 0));
+    double x;
+    if (!to_number(v, x) || x != std::floor(x)) {
+      errs_.push_back(fmt::format("{} = {} is not an integer; allowed: {} ({})", where(key),
+                                  show(v), describe_range(s), s.doc));
+      return 0;
+    }
+    check_range(s, key, x, show(v));
+    return static_cast<long>(x);
+  }
+
+  bool boolean(const std::string& key) {
+    const KeySpec& s = spec(key);
+    YAML::Node v = value(s);
+    if (!v) return s.def == "true";
+    bool b = false;
+    if (!v.IsScalar() || !YAML::convert<bool>::decode(v, b)) {
+      errs_.push_back(fmt::format("{} = {} is not a boolean; allowed: true or false ({})",
+                                  where(key), show(v), s.doc));
+    }
+    return b;
+  }
+
+  std::string string(const std::string& key) {
+    const KeySpec& s = spec(key);
+    YAML::Node v = value(s);
+    if (!v) return s.def;
+    if (!v.IsScalar()) {
+      errs_.push_back(fmt::format("{} = {} is not a string ({})", where(key), show(v), s.doc));
+      return "";
+    }
+    const std::string x = v.Scalar();
+    if (s.type == KeyType::Choice &&
+        std::find(s.choices.begin(), s.choices.end(), x) == s.choices.end())
+      errs_.push_back(fmt::format("{} = '{}' is not allowed; allowed: {}{}", where(key), x,
+                                  describe_range(s), suggest(x, s.choices)));
+    return x;
+  }
+
+  std::vector<double> numbers(const std::string& key) {
+    const KeySpec& s = spec(key);
+    YAML::Node v = value(s);
+    std::vector<double> out;
+    if (!v) return out;
+    if (!v.IsSequence()) {
+      errs_.push_back(fmt::format("{} = {} is not a list; allowed: {}", where(key), show(v),
+                                  describe_range(s)));
+      return out;
+    }
+    for (std::size_t k = 0; k < v.size(); ++k) {
+      double x;
+      if (!to_number(v[k], x)) {
+        errs_.push_back(fmt::format("{}[{}] = {} is not a number", where(key), k, show(v[k])));
+        continue;
+      }
+      check_range(s, fmt::format("{}[{}]", key, k), x, show(v[k]));
+      out.push_back(x);
+    }
+    return out;
+  }
+
+  /// Report keys present in the mapping that no accessor asked for.
+  void finish(const std::vector<std::string>& also_allowed = {}) {
+    if (!node_ || !node_.IsMap()) return;
+    std::vector<std::string> allowed = also_allowed;
+    for (const auto& s : schema())
+      if (s.section == section_) allowed.push_back(s.key);
+    for (auto it = node_.begin(); it != node_.end(); ++it) {
+      const std::string k = it->first.as<std::string>();
+      if (std::find(allowed.begin(), allowed.end(), k) == allowed.end())
+        errs_.push_back(fmt::format("unknown key '{}'{}; allowed in '{}': {}", where(k),
+                                    suggest(k, allowed), path_.empty() ? "(top level)" : path_,
+                                    join(allowed)));
+    }
+  }
+
+  std::string where(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
+
+ private:
+  const KeySpec& spec(const std::string& key) {
+    const KeySpec* s = find_spec(section_, key);
+    if (!s) throw std::logic_error("schema has no key " + section_ + "." + key);
+    used_.push_back(key);
+    return *s;
+  }
+
+  /// The key's node, or an undefined node when absent (a YAML::Node() would be a
+  /// defined null).
+  YAML::Node value(const KeySpec& s) {
+    const YAML::Node& cn = node_;
+    YAML::Node v = cn && cn.IsMap() ? cn[s.key] : undefined();
+    if (!v || v.IsNull()) {
+      if (s.def.empty() && !s.optional)
+        errs_.push_back(fmt::format("missing required key '{}': {} [{}], {}", where(s.key), s.doc,
+                                    s.unit, describe_range(s)));
+      return undefined();
+    }
+    return v;
+  }
+
+  double default_number(const KeySpec& s, double fallback) const {
+    if (s.def.empty()) return fallback;
+    return std::stod(s.def);
+  }
+
+  static bool to_number(const YAML::Node& v, double& x) {
+    if (!v.IsScalar()) return false;
+    const std::string t = v.Scalar();
+    try {
+      std::size_t pos = 0;
+      x = std::stod(t, &pos);
+      return pos == t.size() && std::isfinite(x);
+    } catch (...) {
+      return false;
+    }
+  }
+
+  void check_range(const KeySpec& s, const std::string& key, double x, const std::string& shown) {
+    const bool lo_ok = s.lo_open ? x > s.lo : x >= s.lo;
+    const bool hi_ok = s.hi_open ? x < s.hi : x <= s.hi;
+    if (!lo_ok || !hi_ok)
+      errs_.push_back(fmt::format("{} = {} is out of range; allowed: {} [{}] ({})", where(key),
+                                  shown, describe_range(s), s.unit, s.doc));
+  }
+
+  YAML::Node node_;
+  std::string section_, path_;
+  std::vector<std::string>& errs_;
+  std::vector<std::string> used_;
+};
+
+}  // namespace
+
+Scene parse_scene(const std::string& text, const std::string& source) {
+  Scene sc;
+  sc.text = text;
+  sc.source = source;
+  std::vector<std::string> errs;
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw SceneError(fmt::format("{}: not valid YAML: {}", source, e.what()));
+  }
+  if (!root.IsMap()) throw SceneError(fmt::format("{}: the scene must be a YAML mapping", source));
+
+  Section top(root, "", "", errs);
+  sc.seed = static_cast<std::uint64_t>(top.integer("seed"));
+  sc.gravity = top.number("gravity");
+
+  Section parts(root["particles"], "particles", "particles", errs);
+  if (!root["particles"]) errs.push_back("missing required section 'particles'");
+  const bool from_file = parts.has("from_file");
+  if (from_file) {
+    std::filesystem::path f = parts.string("from_file");
+    if (f.is_relative()) f = std::filesystem::path(source).parent_path() / f;
+    sc.from_file = f.string();
+    if (!std::filesystem::exists(f))
+      errs.push_back(fmt::format("particles.from_file = '{}': no such file", sc.from_file));
+  } else {
+    sc.count = parts.integer("count");
+  }
+  sc.d_min = parts.number("diameter_min");
+  sc.d_max = parts.number("diameter_max");
+  sc.particle.density = parts.number("density");
+  sc.particle.youngs = parts.number("youngs_modulus");
+  sc.particle.poisson = parts.number("poisson_ratio");
+  parts.finish();
+  if (sc.d_max < sc.d_min)
+    errs.push_back(fmt::format("particles.diameter_max = {:g} is smaller than diameter_min = {:g}",
+                               sc.d_max, sc.d_min));
+
+  Section die(root["die"], "die", "die", errs);
+  if (!root["die"]) errs.push_back("missing required section 'die'");
+  sc.die_diameter = die.number("diameter");
+  if (die.has("lid_z")) sc.lid_z = die.number("lid_z");
+  die.finish();
+  if (sc.die_diameter > 0 && sc.d_max > 0 && sc.die_diameter <= 2 * sc.d_max)
+    errs.push_back(fmt::format("die.diameter = {:g} m must exceed 2 particles.diameter_max = {:g} m",
+                               sc.die_diameter, 2 * sc.d_max));
+
+  Section walls(root["walls"], "walls", "walls", errs);
+  sc.wall = sc.particle;
+  if (walls.has("youngs_modulus")) sc.wall.youngs = walls.number("youngs_modulus");
+  if (walls.has("poisson_ratio")) sc.wall.poisson = walls.number("poisson_ratio");
+  sc.wall_rigid = walls.boolean("rigid");
+  walls.finish();
+
+  Section contact(root["contact"], "contact", "contact", errs);
+  sc.normal = contact.string("normal");
+  sc.tangential = contact.string("tangential");
+  sc.restitution = contact.number("restitution");
+  sc.mu_pp = contact.number("friction_particle");
+  sc.mu_pw = contact.number("friction_wall");
+  contact.finish();
+
+  Section ts(root["time_step"], "time_step", "time_step", errs);
+  sc.dt_fraction = ts.number("fraction");
+  sc.max_overlap_ratio = ts.number("max_overlap_ratio");
+  ts.finish();
+
+  Section nb(root["neighbor"], "neighbor", "neighbor", errs);
+  sc.skin = nb.has("skin") ? nb.number("skin") : 0.25 * sc.d_min;
+  nb.finish();
+
+  Section out(root["output"], "output", "output", errs);
+  sc.output_every = out.integer("every");
+  sc.progress_seconds = out.number("progress_seconds");
+  out.finish();
+
+  YAML::Node st = root["stages"];
+  if (!st || !st.IsSequence() || st.size() == 0) {
+    errs.push_back("'stages' must be a non-empty list of stages, each with a 'type' "
+                   "(fill, compact, unload, hold)");
+  } else {
+    for (std::size_t k = 0; k < st.size(); ++k) {
+      const std::string path = fmt::format("stages[{}]", k);
+      Section gen(st[k], "stage", path, errs);
+      StageSpec s;
+      s.type = gen.string("type");
+      s.name = gen.has("name") ? gen.string("name") : s.type;
+      const std::string sec = "stage." + s.type;
+      Section body(st[k], sec, path, errs);
+      if (s.type == "fill") {
+        s.packing = body.number("packing");
+        s.gravity_scale = body.number("gravity_scale");
+        s.local_damping = body.number("local_damping");
+        s.ke_ratio = body.number("ke_ratio");
+        s.max_time = body.number("max_time");
+      } else if (s.type == "compact" || s.type == "unload") {
+        s.velocity = body.number("velocity");
+        const Real prev = sc.stages.empty() ? 1.0 : sc.stages.back().mass_scaling;
+        s.mass_scaling = body.has("mass_scaling") ? body.number("mass_scaling")
+                                                  : (s.type == "compact" ? 1.0 : prev);
+        s.max_steps = body.integer("max_steps");
+        if (s.type == "compact") {
+          if (body.has("target_packing")) s.target_packing = body.number("target_packing");
+          if (body.has("target_pressure")) s.target_pressure = body.number("target_pressure");
+          s.snapshot_packings = body.numbers("snapshot_packings");
+          if (s.target_packing == 0 && s.target_pressure == 0)
+            errs.push_back(fmt::format("{}: a compact stage needs target_packing or "
+                                       "target_pressure (its stop condition)", path));
+          for (Real q : s.snapshot_packings)
+            if (s.target_packing > 0 && q >= s.target_packing)
+              errs.push_back(fmt::format("{}.snapshot_packings: {:g} is not below target_packing "
+                                         "= {:g}, so it would never be reached",
+                                         path, q, s.target_packing));
+        }
+      } else if (s.type == "hold") {
+        s.steps = body.integer("steps");
+      }
+      if (find_spec("stage", "type")->choices.end() !=
+          std::find(find_spec("stage", "type")->choices.begin(),
+                    find_spec("stage", "type")->choices.end(), s.type))
+        body.finish({"type", "name"});
+      // every stage has a distinct name (its output group)
+      for (const auto& o : sc.stages)
+        if (o.name == s.name)
+          errs.push_back(fmt::format("{}: stage name '{}' is used twice; give one a 'name'", path,
+                                     s.name));
+      sc.stages.push_back(s);
+    }
+    // order: a fill first unless the particles come from a file, and only one fill
+    for (std::size_t k = 0; k < sc.stages.size(); ++k) {
+      if (sc.stages[k].type == "fill" && (k != 0 || from_file))
+        errs.push_back(fmt::format("stages[{}]: a fill stage must be the first stage and cannot "
+                                   "be combined with particles.from_file", k));
+      if (sc.stages[k].type == "unload" &&
+          std::none_of(sc.stages.begin(), sc.stages.begin() + k,
+                       [](const StageSpec& s) { return s.type == "compact"; }))
+        errs.push_back(fmt::format("stages[{}]: an unload stage needs a compact stage before it", k));
+    }
+    if (!from_file && sc.stages.front().type != "fill")
+      errs.push_back("stages[0]: without particles.from_file the first stage must be 'fill' "
+                     "(it creates the particles)");
+  }
+  top.finish({"particles", "die", "walls", "contact", "time_step", "neighbor", "output", "stages"});
+
+  if (!errs.empty()) {
+    std::string msg = fmt::format("{}: {} problem{} in the scene:", source, errs.size(),
+                                  errs.size() > 1 ? "s" : "");
+    for (const auto& e : errs) msg += "\n  - " + e;
+    throw SceneError(msg);
+  }
+  return sc;
+}
+
+Scene load_scene(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw SceneError(fmt::format("cannot read scene file '{}'", path));
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return parse_scene(ss.str(), path);
+}
+
+}  // namespace dem

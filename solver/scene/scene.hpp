@@ -1,0 +1,52 @@
+#pragma once
+// A validated scene: every value checked against the schema before any work.
+#include <string>
+#include <vector>
+
+#include "core/system.hpp"
+
+namespace dem {
+
+struct StageSpec {
+  std::string type;  // fill | compact | unload | hold
+  std::string name;
+  // fill
+  Real packing = 0.3, gravity_scale = 1, local_damping = 0.7, ke_ratio = 1e-4, max_time = 1;
+  // compact / unload
+  Real velocity = 0;
+  Real mass_scaling = 1;
+  Real target_packing = 0;   // 0 = not set
+  Real target_pressure = 0;  // 0 = not set
+  std::vector<Real> snapshot_packings;
+  long max_steps = 0;
+  // hold
+  long steps = 0;
+};
+
+struct Scene {
+  std::string text;    // the scene file as given
+  std::string source;  // its path
+  std::uint64_t seed = 1;
+  Real gravity = 9.81;
+  long count = 0;
+  Real d_min = 0, d_max = 0;
+  Material particle;
+  std::string from_file;  // resolved path, empty if none
+  Real die_diameter = 0;
+  Real lid_z = 0;  // 0 = not set
+  Material wall;
+  bool wall_rigid = false;
+  std::string normal = "hertz", tangential = "mindlin_deresiewicz";
+  Real restitution = 1, mu_pp = 0.3, mu_pw = 0.1;
+  Real dt_fraction = 0.2, max_overlap_ratio = 0.05;
+  Real skin = 0;
+  long output_every = 200;
+  Real progress_seconds = 0.5;
+  std::vector<StageSpec> stages;
+};
+
+/// Parse and validate; throws SceneError listing every problem found.
+Scene parse_scene(const std::string& text, const std::string& source = "<scene>");
+Scene load_scene(const std::string& path);
+
+}  // namespace dem

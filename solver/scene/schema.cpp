@@ -1,0 +1,207 @@
+#include "scene/schema.hpp"
+
+#include <fmt/format.h>
+
+namespace dem {
+
+namespace {
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+KeySpec num(std::string sec, std::string key, std::string unit, std::string def, double lo,
+            double hi, bool lo_open, bool hi_open, std::string doc) {
+  KeySpec s{std::move(sec), std::move(key), KeyType::Number, std::move(unit), std::move(def)};
+  s.lo = lo;
+  s.hi = hi;
+  s.lo_open = lo_open;
+  s.hi_open = hi_open;
+  s.doc = std::move(doc);
+  return s;
+}
+KeySpec integer(std::string sec, std::string key, std::string def, double lo, double hi,
+                std::string doc) {
+  KeySpec s{std::move(sec), std::move(key), KeyType::Integer, "-", std::move(def)};
+  s.lo = lo;
+  s.hi = hi;
+  s.doc = std::move(doc);
+  return s;
+}
+KeySpec choice(std::string sec, std::string key, std::string def, std::vector<std::string> ch,
+               std::string doc) {
+  KeySpec s{std::move(sec), std::move(key), KeyType::Choice, "-", std::move(def)};
+  s.choices = std::move(ch);
+  s.doc = std::move(doc);
+  return s;
+}
+KeySpec optional(KeySpec s) {
+  s.optional = true;
+  return s;
+}
+
+std::vector<KeySpec> build() {
+  std::vector<KeySpec> v;
+  // top level
+  v.push_back(integer("", "seed", "1", 0, 4294967295.0,
+                      "Random seed of the particle generation; `--seed` overrides it."));
+  v.push_back(num("", "gravity", "m/s^2", "9.81", 0, 1e4, false, false,
+                  "Gravitational acceleration along -z; weight is m g with the physical mass."));
+  // particles
+  v.push_back(integer("particles", "count", "", 1, 5e6,
+                      "Number of particles N (ignored with `from_file`)."));
+  v.push_back(num("particles", "diameter_min", "m", "", 0, kInf, true, false,
+                  "Smallest diameter of the uniform size distribution."));
+  v.push_back(num("particles", "diameter_max", "m", "", 0, kInf, true, false,
+                  "Largest diameter of the uniform size distribution (>= diameter_min)."));
+  v.push_back(num("particles", "density", "kg/m^3", "", 0, 1e5, true, false, "Solid density rho."));
+  v.push_back(num("particles", "youngs_modulus", "Pa", "", 0, 1e13, true, false,
+                  "Young's modulus Y of the particle material."));
+  v.push_back(num("particles", "poisson_ratio", "-", "", -1, 0.5, true, true, "Poisson ratio nu."));
+  v.push_back(optional(KeySpec{"particles", "from_file", KeyType::String, "-", "", 0, 0, false,
+                               false, {},
+                               "Text file of `id x y z d` lines (metres) to start from instead of "
+                               "a fill stage; relative to the scene file."}));
+  // die
+  v.push_back(num("die", "diameter", "m", "", 0, kInf, true, false,
+                  "Inner diameter D of the cylindrical die (> 2 diameter_max)."));
+  v.push_back(optional(num("die", "lid_z", "m", "", 0, kInf, true, false,
+                           "Initial height of the upper punch with `from_file`; default: just "
+                           "above the highest particle.")));
+  // walls
+  v.push_back(optional(num("walls", "youngs_modulus", "Pa", "", 0, 1e13, true, false,
+                           "Young's modulus of punches and die; default: the particles'.")));
+  v.push_back(optional(num("walls", "poisson_ratio", "-", "", -1, 0.5, true, true,
+                           "Poisson ratio of punches and die; default: the particles'.")));
+  {
+    KeySpec s{"walls", "rigid", KeyType::Bool, "-", "false"};
+    s.doc = "Elastically rigid walls: E* = Y/(1-nu^2) and G* = G/(2-nu) of the particle alone.";
+    v.push_back(s);
+  }
+  // contact
+  v.push_back(choice("contact", "normal", "hertz", {"hertz"}, "Normal contact law."));
+  v.push_back(choice("contact", "tangential", "mindlin_deresiewicz",
+                     {"mindlin_deresiewicz", "mindlin_incremental", "off"},
+                     "Tangential law: the paper's Mindlin-Deresiewicz form from the stored "
+                     "displacement, its incremental form, or none (frictionless)."));
+  v.push_back(num("contact", "restitution", "-", "1.0", 0, 1, true, false,
+                  "Coefficient of restitution of the Hertz dashpot (Tsuji form); 1 = elastic."));
+  v.push_back(num("contact", "friction_particle", "-", "0.3", 0, 10, false, false,
+                  "Sliding friction mu_s, particle-particle."));
+  v.push_back(num("contact", "friction_wall", "-", "0.1", 0, 10, false, false,
+                  "Sliding friction mu_s, particle-wall."));
+  // time step
+  v.push_back(num("time_step", "fraction", "-", "0.2", 0, 1, true, false,
+                  "Time step as a fraction of the critical step min(Rayleigh step of the "
+                  "smallest particle, sqrt(m/k) of the stiffest interaction), with mass scaling."));
+  v.push_back(num("time_step", "max_overlap_ratio", "-", "0.05", 0, 0.5, true, false,
+                  "Overlap delta/R* at which the stiffest contact stiffness 2E*a is evaluated "
+                  "for the critical step."));
+  // neighbour search
+  v.push_back(num("neighbor", "skin", "m", "", 0, kInf, true, false,
+                  "Verlet skin; default 0.25 diameter_min. The list is rebuilt when a particle "
+                  "has moved skin/2."));
+  v.back().optional = true;
+  // output
+  v.push_back(integer("output", "every", "200", 1, 1e9,
+                      "Time-series sample interval [steps]; every stage end is sampled too."));
+  {
+    KeySpec s{"output", "progress_seconds", KeyType::Number, "s", "0.5"};
+    s.lo = 0.01;
+    s.doc = "Wall-time interval of the progress line on a terminal.";
+    v.push_back(s);
+  }
+  // stages
+  v.push_back(choice("stage", "type", "", {"fill", "compact", "unload", "hold"},
+                     "Stage kind; stages run in the listed order."));
+  v.push_back(optional(KeySpec{"stage", "name", KeyType::String, "-", "", 0, 0, false, false, {},
+                               "Group name in the output; default: the type."}));
+  v.push_back(num("stage.fill", "packing", "-", "0.3", 0.01, 0.5, false, false,
+                  "Packing fraction of the random non-overlapping generation (loose)."));
+  v.push_back(num("stage.fill", "gravity_scale", "-", "1", 0, 1e6, true, false,
+                  "Factor on gravity while settling (accelerates the fall; 1 = physical)."));
+  v.push_back(num("stage.fill", "local_damping", "-", "0.7", 0, 1, false, true,
+                  "Cundall local damping factor while settling: F_k - alpha |F_k| sign(v_k)."));
+  v.push_back(num("stage.fill", "ke_ratio", "-", "1e-4", 0, 1, true, false,
+                  "Settled when the kinetic energy < ke_ratio N m_mean g d_mean (checked after "
+                  "the free-fall time of the generated bed)."));
+  v.push_back(num("stage.fill", "max_time", "s", "1.0", 0, kInf, true, false,
+                  "Stop settling at this simulated time even if not settled (recorded)."));
+  for (const char* st : {"stage.compact", "stage.unload"}) {
+    v.push_back(num(st, "velocity", "m/s", "", 0, kInf, true, false,
+                    "Upper-punch speed (down when compacting, up when unloading)."));
+    v.push_back(num(st, "mass_scaling", "-", "", 1, 1e16, false, false,
+                    std::string("Inertia factor s on m and I (weight stays m g); default: ") +
+                        (std::string(st) == "stage.compact" ? "1." : "that of the previous stage.")));
+    v.back().optional = true;
+    v.push_back(integer(st, "max_steps", "0", 0, 1e12, "Safety limit on steps; 0 = none."));
+  }
+  v.push_back(optional(num("stage.compact", "target_packing", "-", "", 0, 1, true, true,
+                           "Stop when the mean packing fraction reaches this value.")));
+  v.push_back(optional(num("stage.compact", "target_pressure", "Pa", "", 0, kInf, true, false,
+                           "Stop when the upper-punch pressure reaches this value.")));
+  {
+    KeySpec s{"stage.compact", "snapshot_packings", KeyType::NumberList, "-", "[]"};
+    s.lo = 0;
+    s.hi = 1;
+    s.lo_open = s.hi_open = true;
+    s.doc = "Packing fractions at which a snapshot (particles + contacts) is written.";
+    v.push_back(s);
+  }
+  v.push_back(integer("stage.hold", "steps", "", 1, 1e12,
+                      "Walls held still for this many steps."));
+  return v;
+}
+}  // namespace
+
+const std::vector<KeySpec>& schema() {
+  static const std::vector<KeySpec> s = build();
+  return s;
+}
+
+const KeySpec* find_spec(const std::string& section, const std::string& key) {
+  for (const auto& s : schema())
+    if (s.section == section && s.key == key) return &s;
+  return nullptr;
+}
+
+std::string describe_range(const KeySpec& s) {
+  switch (s.type) {
+    case KeyType::Choice: {
+      std::string o = "one of ";
+      for (std::size_t k = 0; k < s.choices.size(); ++k) o += (k ? ", " : "") + s.choices[k];
+      return o;
+    }
+    case KeyType::Bool: return "true or false";
+    case KeyType::String: return "a string";
+    default: break;
+  }
+  std::string what = s.type == KeyType::Integer ? "an integer" : "a number";
+  if (s.type == KeyType::NumberList) what = "a list of numbers, each";
+  const bool has_lo = s.lo > -kInf, has_hi = s.hi < kInf;
+  if (has_lo && has_hi)
+    return fmt::format("{} with {:g} {} value {} {:g}", what, s.lo, s.lo_open ? "<" : "<=",
+                       s.hi_open ? "<" : "<=", s.hi);
+  if (has_lo) return fmt::format("{} {} {:g}", what, s.lo_open ? ">" : ">=", s.lo);
+  if (has_hi) return fmt::format("{} {} {:g}", what, s.hi_open ? "<" : "<=", s.hi);
+  return what;
+}
+
+std::string schema_markdown() {
+  std::string o =
+      "# Scene keys\n\nGenerated by `dem keys` from the solver's schema table "
+      "(solver/scene/schema.cpp); a test keeps this file equal to that output.\n"
+      "Units are SI. A key marked *required* has no default. Unknown keys are errors.\n"
+      "`stages` is a list; each entry has a `type` and the keys of its `stage.<type>` "
+      "section.\n";
+  std::string cur = "\x01";
+  for (const auto& s : schema()) {
+    if (s.section != cur) {
+      cur = s.section;
+      o += fmt::format("\n## `{}`\n\n| key | unit | default | allowed | meaning |\n|---|---|---|---|---|\n",
+                       cur.empty() ? "(top level)" : cur);
+    }
+    const std::string def = !s.def.empty() ? "`" + s.def + "`" : (s.optional ? "(see meaning)" : "*required*");
+    o += fmt::format("| `{}` | {} | {} | {} | {} |\n", s.key, s.unit, def, describe_range(s), s.doc);
+  }
+  return o;
+}
+
+}  // namespace dem

@@ -1,0 +1,401 @@
+#include "stages/simulation.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <numeric>
+#include <sstream>
+#include <unordered_map>
+
+#include <fmt/format.h>
+
+#include "contact/law_select.hpp"
+#include "core/rng.hpp"
+#include "revision.hpp"
+
+namespace dem {
+
+namespace {
+double now_s() {
+  using C = std::chrono::steady_clock;
+  return std::chrono::duration<double>(C::now().time_since_epoch()).count();
+}
+std::string iso_now() {
+  const std::time_t t = std::time(nullptr);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
+  return buf;
+}
+const std::vector<std::string> kColumns = {
+    "time",          "step",           "top_z",          "bottom_z",      "force_top",
+    "force_bottom",  "force_die",      "force_die_axial", "pressure_top", "packing",
+    "kinetic_energy", "elastic_energy", "n_contacts",    "n_wall_contacts", "coordination",
+    "inertial_number", "energy_ratio"};
+}  // namespace
+
+Simulation::Simulation(Scene scene, RunOptions opt) : scene_(std::move(scene)), opt_(opt) {
+  sys_.particle = scene_.particle;
+  pp_ = mix(scene_.particle, scene_.particle, scene_.mu_pp, scene_.restitution);
+  pw_ = scene_.wall_rigid ? mix_rigid(scene_.particle, scene_.mu_pw, scene_.restitution)
+                          : mix(scene_.particle, scene_.wall, scene_.mu_pw, scene_.restitution);
+  LawChoice lc;
+  lc.normal = scene_.normal;
+  lc.tangential = scene_.tangential;
+  engine_ = make_engine(lc, pp_, pw_, scene_.skin, 0.0);
+  sys_.walls.die_radius = 0.5 * scene_.die_diameter;
+  sys_.gravity = Vec3(0, 0, -scene_.gravity);
+  if (!scene_.from_file.empty()) load_file(scene_.from_file);
+}
+
+Simulation::~Simulation() = default;
+
+Real Simulation::die_area() const { return kPi * sys_.walls.die_radius * sys_.walls.die_radius; }
+
+Real Simulation::packing() const {
+  // Sum of whole sphere volumes over the punch-to-punch cylinder: contact
+  // overlaps are counted twice, which at the overlaps of a compaction (< 5 % of
+  // R*) changes the packing fraction by less than 0.1 %.
+  const Real gap = sys_.walls.top_z - sys_.walls.bottom_z;
+  return gap > 0 ? volume_ / (die_area() * gap) : 0.0;
+}
+
+CriticalStep Simulation::critical(Real s) const {
+  return critical_step(scene_.particle, 0.5 * scene_.d_min, 0.5 * scene_.d_max, s, pp_, pw_,
+                       scene_.max_overlap_ratio);
+}
+
+Real Simulation::dt_for(Real s) const { return scene_.dt_fraction * critical(s).dt_crit; }
+
+void Simulation::load_file(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw SceneError("cannot read particle file " + path);
+  std::string line;
+  Particles& p = sys_.p;
+  p.resize(0);
+  std::vector<std::int64_t> ids;
+  std::vector<Vec3> xs;
+  std::vector<Real> rs;
+  long lineno = 0;
+  while (std::getline(in, line)) {
+    ++lineno;
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream ss(line);
+    std::int64_t id;
+    double x, y, z, d;
+    if (!(ss >> id >> x >> y >> z >> d))
+      throw SceneError(fmt::format("{}:{}: expected 'id x y z d'", path, lineno));
+    if (!(d > 0) || d < scene_.d_min * (1 - 1e-9) || d > scene_.d_max * (1 + 1e-9))
+      throw SceneError(fmt::format("{}:{}: diameter {:g} m outside particles.diameter_min..max "
+                                   "[{:g}, {:g}]", path, lineno, d, scene_.d_min, scene_.d_max));
+    ids.push_back(id);
+    xs.emplace_back(x, y, z);
+    rs.push_back(0.5 * d);
+  }
+  p.resize(xs.size());
+  for (std::size_t k = 0; k < xs.size(); ++k) {
+    p.id[k] = ids[k];
+    p.x[k] = xs[k];
+    p.r[k] = rs[k];
+  }
+  p.set_mass(scene_.particle.density, 1.0);
+  volume_ = sys_.total_volume();
+  Real top = 0, dsum = 0;
+  for (std::size_t k = 0; k < p.size(); ++k) {
+    top = std::max(top, p.x[k].z() + p.r[k]);
+    dsum += 2 * p.r[k];
+  }
+  d_mean_ = dsum / std::max<std::size_t>(1, p.size());
+  sys_.walls.bottom_z = 0;
+  sys_.walls.top_z = scene_.lid_z > 0 ? scene_.lid_z : top;
+}
+
+Real Simulation::generate(Real packing_target) {
+  Rng rng(scene_.seed);
+  const long n = scene_.count;
+  std::vector<Real> d(n);
+  for (auto& x : d) x = rng.uniform(scene_.d_min, scene_.d_max);
+  // Largest first: the small ones fill the gaps the large ones leave.
+  std::vector<Index> order(n);
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](Index a, Index b) { return d[a] > d[b]; });
+  Real vol = 0;
+  for (Real x : d) vol += kPi / 6 * x * x * x;
+  const Real rc = sys_.walls.die_radius;
+  Real height = vol / (packing_target * kPi * rc * rc);
+  const Real cell = scene_.d_max;
+  std::unordered_map<long, std::vector<Index>> grid;
+  auto key = [&](long a, long b, long c) { return (c * 4096 + (b + 2048)) * 4096 + (a + 2048); };
+  auto cell_of = [&](Real v) { return long(std::floor(v / cell)); };
+  Particles& p = sys_.p;
+  p.resize(n);
+  for (Index idx : order) {
+    const Real r = 0.5 * d[idx];
+    Vec3 x;
+    for (int attempt = 0;; ++attempt) {
+      if (attempt > 0 && attempt % 500 == 0) height *= 1.05;  // crowded: the bed grows
+      const Real rr = (rc - r) * std::sqrt(rng.uniform());
+      const Real th = 2 * kPi * rng.uniform();
+      x = Vec3(rr * std::cos(th), rr * std::sin(th), r + (height - 2 * r) * rng.uniform());
+      bool ok = true;
+      const long cx = cell_of(x.x()), cy = cell_of(x.y()), cz = cell_of(x.z());
+      for (long a = cx - 1; a <= cx + 1 && ok; ++a)
+        for (long b = cy - 1; b <= cy + 1 && ok; ++b)
+          for (long c = cz - 1; c <= cz + 1 && ok; ++c) {
+            auto it = grid.find(key(a, b, c));
+            if (it == grid.end()) continue;
+            for (Index o : it->second) {
+              const Real s = r + p.r[o];
+              if ((p.x[o] - x).squaredNorm() < s * s) {
+                ok = false;
+                break;
+              }
+            }
+          }
+      if (ok) break;
+    }
+    p.id[idx] = idx;
+    p.x[idx] = x;
+    p.r[idx] = r;
+    grid[key(cell_of(x.x()), cell_of(x.y()), cell_of(x.z()))].push_back(idx);
+  }
+  p.set_mass(scene_.particle.density, 1.0);
+  volume_ = sys_.total_volume();
+  d_mean_ = 0;
+  for (Real x : d) d_mean_ += x / n;
+  sys_.walls.bottom_z = 0;
+  sys_.walls.top_z = height;
+  return height;
+}
+
+void Simulation::sample(StageRecord& r, const Observables& o) {
+  const Walls& w = sys_.walls;
+  const WallLoads& l = sys_.loads;
+  const Real area = die_area();
+  const Real p_top = l.top / area;
+  const Real gap = w.top_z - w.bottom_z;
+  const Real strain_rate = gap > 0 ? std::abs(w.top_vz) / gap : 0;
+  const Real inertial = p_top > 0 ? strain_rate * d_mean_ *
+                                        std::sqrt(scene_.particle.density * sys_.mass_scaling / p_top)
+                                  : std::nan("");
+  const Real ratio = o.elastic_energy > 0 ? o.kinetic_energy / o.elastic_energy : std::nan("");
+  const Real coord = sys_.p.size() ? 2.0 * o.n_contacts / sys_.p.size() : 0;
+  r.ts.push({sys_.time, double(sys_.step), w.top_z, w.bottom_z, l.top, l.bottom, l.die_radial,
+             l.die_axial, p_top, packing(), o.kinetic_energy, o.elastic_energy,
+             double(o.n_contacts), double(o.n_wall_contacts), coord, inertial, ratio});
+}
+
+void Simulation::snapshot(const std::string& label, const std::string& stage, RunRecord& rec) {
+  engine_->observe(sys_);
+  const Particles& p = sys_.p;
+  SnapshotRecord s;
+  s.label = label;
+  s.stage = stage;
+  s.attrs = {{"time", sys_.time},         {"step", double(sys_.step)},
+             {"packing", packing()},      {"pressure_top", sys_.loads.top / die_area()},
+             {"top_z", sys_.walls.top_z}, {"bottom_z", sys_.walls.bottom_z}};
+  std::vector<Index> by_id(p.size());
+  std::iota(by_id.begin(), by_id.end(), 0);
+  std::sort(by_id.begin(), by_id.end(), [&](Index a, Index b) { return p.id[a] < p.id[b]; });
+  for (Index k : by_id) {
+    s.id.push_back(p.id[k]);
+    s.x.push_back(p.x[k]);
+    s.v.push_back(p.v[k]);
+    s.w.push_back(p.w[k]);
+    s.f.push_back(p.f[k]);
+    s.r.push_back(p.r[k]);
+  }
+  s.contacts = engine_->contacts(sys_);
+  std::sort(s.contacts.begin(), s.contacts.end(), [](const ContactRecord& a, const ContactRecord& b) {
+    return a.i != b.i ? a.i < b.i : a.j < b.j;
+  });
+  rec.snapshots.push_back(std::move(s));
+}
+
+void Simulation::progress(const StageSpec& st, double frac, bool force) {
+  if (!opt_.progress) return;
+  const double t = now_s();
+  if (!force && t - last_progress_ < scene_.progress_seconds) return;
+  last_progress_ = t;
+  const double el = t - stage_wall_start_;
+  const double sps = el > 0 ? (sys_.step - stage_step0_) / el : 0;
+  std::string eta = "--";
+  if (frac > 1e-3 && frac <= 1) eta = fmt::format("{:.0f} s", el * (1 - frac) / frac);
+  std::fprintf(stderr,
+               "\r[%s] step %ld  t=%.4g s  packing=%.4f  p_top=%.4g MPa  %.3g steps/s  left %s   ",
+               st.name.c_str(), sys_.step, sys_.time, packing(), sys_.loads.top / die_area() / 1e6,
+               sps, eta.c_str());
+  if (force) std::fprintf(stderr, "\n");
+  std::fflush(stderr);
+}
+
+void Simulation::run_stage(const StageSpec& st, RunRecord& rec) {
+  StageRecord r;
+  r.name = st.name;
+  r.type = st.type;
+  r.ts = Series(kColumns);
+  stage_wall_start_ = now_s();
+  stage_step0_ = sys_.step;
+  Walls& w = sys_.walls;
+
+  Real s = st.type == "fill" ? 1.0 : (st.type == "hold" ? sys_.mass_scaling : st.mass_scaling);
+  if (s != sys_.mass_scaling) {
+    // Mass scaling by s is the unscaled motion in a time stretched by sqrt(s):
+    // carry the velocities over in that time, v' = v sqrt(s_old/s_new).
+    const Real f = std::sqrt(sys_.mass_scaling / s);
+    for (std::size_t k = 0; k < sys_.p.size(); ++k) {
+      sys_.p.v[k] *= f;
+      sys_.p.w[k] *= f;
+    }
+  }
+  sys_.mass_scaling = s;
+  sys_.p.set_mass(scene_.particle.density, s);
+  engine_->masses_changed(sys_);
+  sys_.local_damping = st.type == "fill" ? st.local_damping : 0.0;
+  sys_.gravity = Vec3(0, 0, -scene_.gravity * (st.type == "fill" ? st.gravity_scale : 1.0));
+  const CriticalStep cs = critical(s);
+  const Real dt = scene_.dt_fraction * cs.dt_crit;
+  w.top_vz = 0;
+  if (st.type == "compact" || st.type == "unload") {
+    if (st.type == "compact" && rec.stages.size() && rec.stages.back().type == "fill") {
+      Real top = w.bottom_z;  // lower the lid onto the settled bed, touching nothing
+      for (std::size_t k = 0; k < sys_.p.size(); ++k)
+        top = std::max(top, sys_.p.x[k].z() + sys_.p.r[k]);
+      w.top_z = top;
+    }
+    w.top_vz = st.type == "compact" ? -st.velocity : st.velocity;
+  }
+  if (!primed_) {
+    engine_->prime(sys_, dt);
+    primed_ = true;
+  }
+  sample(r, engine_->observe(sys_));
+
+  std::vector<Real> pending = st.snapshot_packings;
+  std::sort(pending.begin(), pending.end());
+  std::string stop = "steps";
+  const long every = scene_.output_every;
+  const Real g_eff = scene_.gravity * st.gravity_scale;
+  const Real t_fall = st.type == "fill" ? std::sqrt(2 * (w.top_z - w.bottom_z) / g_eff) : 0;
+  const Real m_mean = scene_.particle.density * kPi / 6 * d_mean_ * d_mean_ * d_mean_;
+  const Real ke_ref = st.ke_ratio * double(sys_.p.size()) * m_mean * g_eff * d_mean_;
+  const Real t0 = sys_.time;
+  const long steps0 = sys_.step;
+  bool settled = false;
+
+  for (;;) {
+    engine_->step(sys_, dt);
+    const long ks = sys_.step - steps0;
+    bool done = false;
+    bool sampled = false;
+    if (st.type == "fill") {
+      if (ks % every == 0 && sys_.time - t0 >= t_fall) {
+        const Observables o = engine_->observe(sys_);
+        sample(r, o);
+        sampled = true;
+        if (o.kinetic_energy < ke_ref) {
+          settled = true;
+          done = true;
+          stop = "settled";
+        }
+      }
+      if (!done && sys_.time - t0 >= st.max_time) {
+        done = true;
+        stop = "max_time";
+      }
+      progress(st, std::min(1.0, (sys_.time - t0) / st.max_time), false);
+    } else if (st.type == "compact") {
+      const Real phi = packing();
+      while (!pending.empty() && phi >= pending.front()) {
+        snapshot(fmt::format("{}_{:.3f}", st.name, pending.front()), st.name, rec);
+        pending.erase(pending.begin());
+      }
+      if (st.target_packing > 0 && phi >= st.target_packing) {
+        done = true;
+        stop = "target_packing";
+      }
+      if (st.target_pressure > 0 && sys_.loads.top / die_area() >= st.target_pressure) {
+        done = true;
+        stop = "target_pressure";
+      }
+      const Real frac = st.target_packing > 0 ? phi / st.target_packing : 0;
+      progress(st, frac, false);
+    } else if (st.type == "unload") {
+      if (sys_.loads.n_top == 0) {
+        done = true;
+        stop = "contact_lost";
+      }
+      progress(st, 0, false);
+    } else if (st.type == "hold") {
+      if (ks >= st.steps) {
+        done = true;
+        stop = "steps";
+      }
+      progress(st, double(ks) / st.steps, false);
+    }
+    if (!done && st.max_steps > 0 && ks >= st.max_steps) {
+      done = true;
+      stop = "max_steps";
+    }
+    if (!sampled && (done || ks % every == 0)) sample(r, engine_->observe(sys_));
+    if (done) break;
+  }
+  w.top_vz = 0;
+  progress(st, 1, true);
+  snapshot(st.name + "_end", st.name, rec);
+  const double wall = now_s() - stage_wall_start_;
+  r.num_attrs = {{"dt", dt},
+                 {"dt_crit", cs.dt_crit},
+                 {"dt_rayleigh", cs.rayleigh},
+                 {"dt_contact", cs.contact},
+                 {"dt_fraction", scene_.dt_fraction},
+                 {"mass_scaling", s},
+                 {"steps", double(sys_.step - steps0)},
+                 {"wall_time_s", wall},
+                 {"particle_steps_per_s", wall > 0 ? sys_.p.size() * double(sys_.step - steps0) / wall : 0},
+                 {"list_builds", double(engine_->list_builds())},
+                 {"punch_velocity", st.velocity}};
+  if (st.type == "fill") {
+    r.num_attrs["settled"] = settled ? 1 : 0;
+    r.num_attrs["local_damping"] = st.local_damping;
+    r.num_attrs["gravity_scale"] = st.gravity_scale;
+    r.num_attrs["ke_threshold_J"] = ke_ref;
+  }
+  r.str_attrs = {{"stop_reason", stop}, {"dt_limit", cs.limiting}};
+  rec.stages.push_back(std::move(r));
+}
+
+RunRecord Simulation::run() {
+  RunRecord rec;
+  wall_start_ = now_s();
+  const std::string started = iso_now();
+  omp_set_num_threads(opt_.threads);
+  for (const auto& st : scene_.stages) {
+    if (st.type == "fill") generate(st.packing);
+    run_stage(st, rec);
+  }
+  const double wall = now_s() - wall_start_;
+  rec.str_attrs = {{"scene", scene_.text},
+                   {"scene_file", scene_.source},
+                   {"git_revision", DEM_GIT_REVISION},
+                   {"solver_version", DEM_VERSION},
+                   {"compiler", DEM_COMPILER},
+                   {"compile_flags", DEM_FLAGS},
+                   {"contact_law", engine_->law_name()},
+                   {"command_line", opt_.command_line},
+                   {"started", started},
+                   {"finished", iso_now()},
+                   {"packing_definition",
+                    "sum of sphere volumes / (pi D^2/4 x punch gap); overlaps not subtracted"}};
+  rec.num_attrs = {{"threads", double(opt_.threads)},
+                   {"seed", double(scene_.seed)},
+                   {"wall_time_s", wall},
+                   {"particles", double(sys_.p.size())},
+                   {"die_diameter", scene_.die_diameter}};
+  return rec;
+}
+
+}  // namespace dem

@@ -1,0 +1,87 @@
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+DEM = REPO / "build" / "dem"
+sys.path.insert(0, str(REPO / "figures"))
+
+# Small enough to run in seconds, large enough for a few layers in the die and for the
+# compaction to pass the packings of stages A and B.
+TINY_SCENE = """\
+seed: 7
+particles:
+  count: 180
+  diameter_min: 25.0e-6
+  diameter_max: 75.0e-6
+  density: 5170.0
+  youngs_modulus: 9.0e9
+  poisson_ratio: 0.29
+die:
+  diameter: 0.3e-3
+contact:
+  normal: hertz
+  restitution: 1.0
+  tangential: mindlin_deresiewicz
+  friction_particle: 0.3
+  friction_wall: 0.1
+gravity: 9.81
+time_step:
+  fraction: 0.2
+neighbor:
+  skin: 12.5e-6
+output:
+  every: 50
+stages:
+  - type: fill
+    packing: 0.3
+    gravity_scale: 1000.0
+    local_damping: 0.7
+    ke_ratio: 1.0e-3
+    max_time: 0.005
+  - type: compact
+    velocity: 5.0e-4
+    target_packing: 0.702
+    mass_scaling: 1.0e8
+    snapshot_packings: [0.525, 0.648]
+  - type: unload
+    velocity: 5.0e-4
+"""
+TINY_TARGET = 0.702
+
+
+def tool_env():
+    """Environment for subprocesses: Debian's python3 first, as .ci/run sets it."""
+    env = dict(os.environ)
+    env["PATH"] = "/usr/bin:" + env.get("PATH", "")
+    return env
+
+
+@pytest.fixture(scope="session")
+def dem():
+    if not DEM.is_file():
+        pytest.fail(f"{DEM} is missing: build it first (scripts/test.sh does)")
+    return DEM
+
+
+@pytest.fixture(scope="session")
+def tiny_run(dem, tmp_path_factory):
+    """A real run file of the tiny scene, made once per test session."""
+    d = tmp_path_factory.mktemp("tiny") / "case1"
+    d.mkdir()
+    scene = d / "scene.yaml"
+    scene.write_text(TINY_SCENE)
+    out = d / "run.h5"
+    proc = subprocess.run(
+        [str(dem), "run", str(scene), "-o", str(out), "--threads", "2", "--quiet"],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        env=tool_env(),
+    )
+    assert proc.returncode == 0, f"dem run failed ({proc.returncode}):\n{proc.stdout}\n{proc.stderr}"
+    assert out.is_file() and out.stat().st_size > 0
+    return out
