@@ -3,6 +3,7 @@
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 
 #include <fmt/format.h>
@@ -35,7 +36,11 @@ int main(int argc, char** argv) {
 
   app.add_subcommand("keys", "Print the reference of every scene key (Markdown)");
 
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 1;  // --help is a ParseError too; usage errors exit 1
+  }
 
   std::string cmd;
   for (int k = 0; k < argc; ++k) cmd += (k ? " " : "") + std::string(argv[k]);
@@ -59,6 +64,17 @@ int main(int argc, char** argv) {
       }
       fmt::print("scene ok\n");
       return 0;
+    }
+    {  // an output that cannot be written is refused before the run, not after it
+      namespace fs = std::filesystem;
+      const fs::path parent = fs::absolute(out_path).parent_path();
+      std::error_code ec;
+      fs::create_directories(parent, ec);
+      if (ec || access(parent.c_str(), W_OK) != 0)
+        throw std::runtime_error(fmt::format("cannot write to the output directory '{}'",
+                                             parent.string()));
+      if (fs::is_directory(out_path))
+        throw std::runtime_error(fmt::format("output '{}' is a directory", out_path));
     }
     dem::RunOptions opt;
     opt.threads = threads;

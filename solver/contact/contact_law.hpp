@@ -2,8 +2,11 @@
 // The composed contact law: one type per slot (normal, tangential, rolling,
 // bridge). Disabled slots are Off<> types and compile away; the scene's choice is
 // turned into one instantiation by a single std::visit per force pass.
+#include "contact/capillary_bridge.hpp"
 #include "contact/normal_hertz.hpp"
+#include "contact/normal_thornton_ning.hpp"
 #include "contact/off.hpp"
+#include "contact/rolling_friction.hpp"
 #include "contact/tangential_mindlin_deresiewicz.hpp"
 
 namespace dem {
@@ -13,6 +16,10 @@ struct PairForce {
   Vec3 f;    // force on i [N]
   Vec3 ti;   // torque on i [N m]
   Vec3 tj;   // torque on j [N m]
+  // The same torques in the engine's compact form: ti = R_i arm + mi, tj = R_j arm + mj,
+  // where arm = n x F_t comes from the tangential force and mi, mj from moment laws.
+  Vec3 arm;
+  Vec3 mi, mj;
   Real fn;   // normal force magnitude [N]
   Real ft;   // tangential force magnitude [N]
   Real energy;  // elastic energy stored in the normal spring [J]
@@ -44,6 +51,45 @@ struct ContactLaw {
 
   /// Nothing makes torque: rotation is not integrated.
   static constexpr bool kTorque = Tangential::kEnabled || Rolling::kEnabled;
+  /// Moments not of the lever-arm form R n x F_t (rolling): stored per pair only then.
+  static constexpr bool kMoments = Rolling::kEnabled;
+
+  /// Reset what a contact carries when the surfaces separate; a bridge outlives it.
+  static void separate(History& h) {
+    h.n = {};
+    h.t = {};
+    h.r = {};
+  }
+  /// Still interacting while apart (a bridge that has not ruptured).
+  static bool bridged(const History& h) {
+    if constexpr (Bridge::kEnabled)
+      return h.b.volume > 0;
+    else
+      return false;
+  }
+  /// Particle-level limit of the summed moments (rolling regularisation).
+  static Vec3 limit_moments(const Vec3& m, const Vec3& w, Real inv_I, Real dt) {
+    if constexpr (Rolling::kEnabled)
+      return Rolling::limit(m, w, inv_I, dt);
+    else
+      return m;
+  }
+
+  /// A pair within reach but not touching (delta <= 0): only a bridge acts.
+  static PairForce eval_separated(const ContactGeometry& g, const Params& p, History& h) {
+    separate(h);
+    PairForce out;
+    out.fn = out.ft = out.energy = 0;
+    out.arm.setZero();
+    out.mi.setZero();
+    out.mj.setZero();
+    out.ti.setZero();
+    out.tj.setZero();
+    Real fc = 0;
+    if constexpr (Bridge::kEnabled) fc = Bridge::eval(g, p.b, h.b);
+    out.f = fc * g.n;  // attractive: i is pulled towards j
+    return out;
+  }
   /// Only a bridge reaches beyond contact (widens the neighbour cutoff).
   static constexpr bool kReachesBeyondContact = Bridge::kEnabled;
 
@@ -63,14 +109,22 @@ struct ContactLaw {
     if constexpr (Tangential::kEnabled) {
       const Vec3 ft = Tangential::eval(g, p.t, h.t, nr, dt);
       out.f += ft;
-      const Vec3 arm = g.n.cross(ft);  // lever R_i n (and -R_j n with force -ft)
-      out.ti = g.ri * arm;
-      out.tj = g.rj * arm;
+      out.arm = g.n.cross(ft);  // lever R_i n (and -R_j n with force -ft)
       out.ft = ft.norm();
     } else {
-      out.ti.setZero();
-      out.tj.setZero();
+      out.arm.setZero();
     }
+    if constexpr (Rolling::kEnabled) {
+      const auto rm = Rolling::eval(g, p.r, h.r, nr, dt);
+      out.mi = rm.mi;
+      out.mj = rm.mj;
+    } else {
+      out.mi.setZero();
+      out.mj.setZero();
+    }
+    if constexpr (Bridge::kEnabled) out.f += Bridge::eval(g, p.b, h.b) * g.n;
+    out.ti = g.ri * out.arm + out.mi;
+    out.tj = g.rj * out.arm + out.mj;
     return out;
   }
 };

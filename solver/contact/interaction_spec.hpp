@@ -12,6 +12,17 @@ struct InteractionSpec {
   Real g_star = 0;       // 1/G* = (2-nu_i)/G_i + (2-nu_j)/G_j (Mindlin) [Pa]
   Real mu = 0;           // sliding friction [-]
   Real restitution = 1;  // Hertz dashpot restitution [-]
+  // Thornton-Ning
+  Real yield_pressure = 0;  // limiting contact pressure p_y [Pa]
+  // rolling resistance
+  Real mu_roll = 0;         // rolling friction coefficient mu_r [-]
+  // pendular capillary bridges
+  Real gamma_cos = 0;       // surface tension x cos(contact angle) [N/m]
+  Real contact_angle = 0;   // [rad]
+  Real liquid_fraction = 0; // liquid volume per particle / solid volume [-]
+  Real s_min = 0;           // smallest gap used in the bridge force [m]
+  bool wall = false;        // the second body is a wall (R_j -> infinity)
+  bool exact_wall_bridge = false;  // exact sphere-plate bridge instead of the short form
 };
 
 inline Real shear_modulus(const Material& m) { return m.youngs / (2 * (1 + m.poisson)); }

@@ -10,11 +10,11 @@
 
 namespace dem {
 
-using NormalChoice = std::variant<NormalHertz>;
+using NormalChoice = std::variant<NormalHertz, NormalThorntonNing>;
 using TangentialChoice =
     std::variant<TangentialOff, TangentialMindlinPaper, TangentialMindlinIncremental>;
-using RollingChoice = std::variant<RollingOff>;
-using BridgeChoice = std::variant<BridgeOff>;
+using RollingChoice = std::variant<RollingOff, RollingConstantTorque, RollingEpsd>;
+using BridgeChoice = std::variant<BridgeOff, CapillaryPendular>;
 
 template <class V, std::size_t I = 0>
 V choose(const std::string& name) {
@@ -43,3 +43,15 @@ inline std::unique_ptr<EngineBase> make_engine(const LawChoice& c, const Interac
 }
 
 }  // namespace dem
+
+namespace dem::size_checks {
+// Disabled slots occupy no storage in the per-contact history.
+using HertzOnly = ContactLaw<NormalHertz, TangentialOff>;
+using HertzMindlin = ContactLaw<NormalHertz, TangentialMindlinPaper>;
+static_assert(sizeof(HertzOnly::History) == 1, "an all-Off history must be empty");
+static_assert(sizeof(HertzMindlin::History) == sizeof(Vec3), "Off slots must add no bytes");
+static_assert(sizeof(ContactLaw<NormalHertz, TangentialMindlinIncremental>::History) == sizeof(Vec3));
+static_assert(sizeof(HertzOnly::Params) == sizeof(NormalHertz::Params), "Off params are empty");
+static_assert(!HertzOnly::kTorque && HertzMindlin::kTorque, "torque only from a torque law");
+static_assert(!HertzMindlin::kReachesBeyondContact, "no reach without a bridge");
+}  // namespace dem::size_checks

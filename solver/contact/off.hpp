@@ -13,6 +13,7 @@ struct Off {
     static Params make(const InteractionSpec&) { return {}; }
   };
   struct History {};
+  static Vec3 limit(const Vec3& m, const Vec3&, Real, Real) { return m; }
 };
 
 using TangentialOff = Off<1>;

@@ -37,7 +37,8 @@ struct WallLoads {
 struct Observables {
   Real elastic_energy = 0;   // normal springs, pairs + walls [J]
   Real kinetic_energy = 0;   // with the scaled inertia that the dynamics uses [J]
-  long n_contacts = 0;       // particle-particle contacts
+  long n_contacts = 0;       // particle-particle contacts (touching)
+  long n_bridges = 0;        // particle-particle liquid bridges
   long n_wall_contacts = 0;
 };
 

@@ -30,7 +30,7 @@ struct ContactGeometry {
 };
 
 /// Sphere-sphere. Coincident centres (dist = 0) get n = +z instead of 0/0.
-inline ContactGeometry sphere_sphere(const Vec3& xi, const Vec3& xj, Real ri, Real rj,
+[[gnu::always_inline]] inline ContactGeometry sphere_sphere(const Vec3& xi, const Vec3& xj, Real ri, Real rj,
                                      const Vec3& vi, const Vec3& vj, const Vec3& wi,
                                      const Vec3& wj, Real m_star) {
   ContactGeometry g;
@@ -53,7 +53,7 @@ inline ContactGeometry sphere_sphere(const Vec3& xi, const Vec3& xj, Real ri, Re
 
 /// Sphere against a wall whose contact normal (particle -> wall) and signed
 /// surface gap are already known; the wall moves with velocity vw.
-inline ContactGeometry sphere_wall(const Vec3& n, Real gap, Real r, const Vec3& v,
+[[gnu::always_inline]] inline ContactGeometry sphere_wall(const Vec3& n, Real gap, Real r, const Vec3& v,
                                    const Vec3& w, const Vec3& vw, Real m) {
   ContactGeometry g;
   g.n = n;
@@ -73,7 +73,7 @@ inline ContactGeometry sphere_wall(const Vec3& n, Real gap, Real r, const Vec3& 
 
 /// Horizontal plane at height z0. `below` = true for a punch under the particles
 /// (contact normal -z), false for one above them (+z).
-inline ContactGeometry sphere_plane(Real z0, bool below, const Vec3& x, Real r, const Vec3& v,
+[[gnu::always_inline]] inline ContactGeometry sphere_plane(Real z0, bool below, const Vec3& x, Real r, const Vec3& v,
                                     const Vec3& w, Real vz_wall, Real m) {
   const Real gap = below ? (x.z() - z0) - r : (z0 - x.z()) - r;
   const Vec3 n(0, 0, below ? -1.0 : 1.0);
@@ -83,9 +83,9 @@ inline ContactGeometry sphere_plane(Real z0, bool below, const Vec3& x, Real r, 
 /// Inner surface of a vertical cylinder of radius rc on the z axis. A particle
 /// on the axis (rho = 0) gets n = +x: it can only touch if r >= rc, which the
 /// scene validation forbids.
-inline ContactGeometry sphere_inner_cylinder(Real rc, const Vec3& x, Real r, const Vec3& v,
+[[gnu::always_inline]] inline ContactGeometry sphere_inner_cylinder(Real rc, const Vec3& x, Real r, const Vec3& v,
                                              const Vec3& w, Real m) {
-  const Real rho = std::hypot(x.x(), x.y());
+  const Real rho = std::sqrt(x.x() * x.x() + x.y() * x.y());
   const Vec3 n = rho > 0 ? Vec3(x.x() / rho, x.y() / rho, 0) : Vec3(1, 0, 0);
   const Real gap = rc - rho - r;
   return sphere_wall(n, gap, r, v, w, Vec3::Zero(), m);

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include <fmt/format.h>
+#include <omp.h>
 
 #include "contact/contact_law.hpp"
 #include "core/system.hpp"
@@ -22,6 +23,12 @@ namespace dem {
 struct ContactRecord {
   std::int64_t i, j;  // particle ids; j < 0 for a wall: -1 bottom, -2 top, -3 die
   Real fn, ft, overlap;
+};
+
+/// Wall time per kernel, accumulated over every step [s].
+struct KernelTimes {
+  double neighbor = 0, pairs = 0, gather_walls = 0, integrate = 0;
+  double total() const { return neighbor + pairs + gather_walls + integrate; }
 };
 
 class EngineBase {
@@ -42,6 +49,7 @@ class EngineBase {
   virtual std::string law_name() const = 0;
   virtual long list_builds() const = 0;
   virtual std::size_t list_pairs() const = 0;
+  virtual const KernelTimes& times() const = 0;
 };
 
 template <class Law>
@@ -58,9 +66,14 @@ class Engine final : public EngineBase {
   long list_builds() const override { return verlet_.builds(); }
   std::size_t list_pairs() const override { return list_.size(); }
   void masses_changed(const System& s) override { VerletList::refresh_masses(s.p, list_); }
+  const KernelTimes& times() const override { return times_; }
 
   void prime(System& s, Real dt) override {
-    ensure_sizes(s);
+    const std::size_t n = s.p.size();
+    for (int w = 0; w < Walls::kCount; ++w) {
+      wall_hist_[w].resize(n);
+      wall_active_[w].resize(n, 0);
+    }
     forces(s, dt);
   }
 
@@ -77,10 +90,63 @@ class Engine final : public EngineBase {
       if (active_[k])
         out.push_back({s.p.id[list_.i[k]], s.p.id[list_.j[k]], obs_fn_[k], obs_ft_[k], obs_ov_[k]});
     for (int w = 0; w < Walls::kCount; ++w)
-      for (std::size_t i = 0; i < s.p.size(); ++i)
-        if (wall_active_[w][i])
-          out.push_back({s.p.id[i], -1 - w, wall_fn_[w][i], wall_ft_[w][i], wall_ov_[w][i]});
+      for (std::size_t q = 0; q < cand_[w].size(); ++q)
+        if (wall_active_[w][cand_[w][q]])
+          out.push_back({s.p.id[cand_[w][q]], -1 - w, wall_fn_[w][q], wall_ft_[w][q], wall_ov_[w][q]});
     return out;
+  }
+
+  Observables observe(const System& s) override {
+    const Particles& p = s.p;
+    const std::size_t np = list_.size(), n = p.size();
+#pragma omp parallel for schedule(static)
+    for (std::size_t k = 0; k < np; ++k) {
+      obs_fn_[k] = obs_ft_[k] = obs_ov_[k] = obs_e_[k] = 0;
+      if (!active_[k]) continue;
+      const Index a = list_.i[k], b = list_.j[k];
+      const ContactGeometry g = sphere_sphere(p.x[a], p.x[b], p.r[a], p.r[b], p.v[a], p.v[b],
+                                              p.w[a], p.w[b], 1.0 / list_.inv_msum[k]);
+      History copy = hist_[k];
+      const PairForce pf =
+          g.delta > 0 ? Law::eval(g, pp_, copy, 0.0) : Law::eval_separated(g, pp_, copy);
+      obs_fn_[k] = pf.fn;
+      obs_ft_[k] = pf.ft;
+      obs_ov_[k] = g.delta;
+      obs_e_[k] = pf.energy;
+    }
+    Real wall_energy = 0;
+    for (int w = 0; w < Walls::kCount; ++w) {
+      const std::size_t nc = cand_[w].size();
+      wall_fn_[w].assign(nc, 0);
+      wall_ft_[w].assign(nc, 0);
+      wall_ov_[w].assign(nc, 0);
+      wall_e_[w].assign(nc, 0);
+#pragma omp parallel for schedule(static)
+      for (std::size_t q = 0; q < nc; ++q) {
+        const Index i = cand_[w][q];
+        if (!wall_active_[w][i]) continue;
+        const ContactGeometry g = wall_geometry(s, w, i);
+        History copy = wall_hist_[w][i];
+        const PairForce pf =
+            g.delta > 0 ? Law::eval(g, pw_, copy, 0.0) : Law::eval_separated(g, pw_, copy);
+        wall_fn_[w][q] = pf.fn;
+        wall_ft_[w][q] = pf.ft;
+        wall_ov_[w][q] = g.delta;
+        wall_e_[w][q] = pf.energy;
+      }
+      wall_energy += blocked_sum<Real>(nc, [&](std::size_t q) { return wall_e_[w][q]; });
+    }
+    Observables o;
+    o.elastic_energy = blocked_sum<Real>(np, [&](std::size_t k) { return obs_e_[k]; }) + wall_energy;
+    o.kinetic_energy = blocked_sum<Real>(n, [&](std::size_t i) {
+      Real e = 0.5 * p.v[i].squaredNorm() / p.inv_m[i];
+      if constexpr (Law::kTorque) e += 0.5 * p.w[i].squaredNorm() / p.inv_I[i];
+      return e;
+    });
+    o.n_contacts = blocked_sum<long>(np, [&](std::size_t k) { return long(obs_ov_[k] > 0); });
+    o.n_bridges = blocked_sum<long>(np, [&](std::size_t k) { return long(Law::bridged(hist_[k])); });
+    o.n_wall_contacts = s.loads.n_top + s.loads.n_bottom + s.loads.n_die;
+    return o;
   }
 
  private:
@@ -90,6 +156,7 @@ class Engine final : public EngineBase {
     const std::size_t n = p.size();
     const Real h = 0.5 * dt;
     const Real alpha = s.local_damping;
+    double t0 = omp_get_wtime();
 #pragma omp parallel for schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
       p.v[i] += h * p.inv_m[i] * damped<kDamp>(p.f[i], p.v[i], alpha);
@@ -97,16 +164,19 @@ class Engine final : public EngineBase {
       if constexpr (Law::kTorque) p.w[i] += h * p.inv_I[i] * damped<kDamp>(p.t[i], p.w[i], alpha);
     }
     s.walls.top_z += s.walls.top_vz * dt;
+    times_.integrate += omp_get_wtime() - t0;
     forces(s, dt);
+    t0 = omp_get_wtime();
     int bad = 0;
 #pragma omp parallel for schedule(static) reduction(| : bad)
     for (std::size_t i = 0; i < n; ++i) {
       p.v[i] += h * p.inv_m[i] * damped<kDamp>(p.f[i], p.v[i], alpha);
       if constexpr (Law::kTorque) p.w[i] += h * p.inv_I[i] * damped<kDamp>(p.t[i], p.w[i], alpha);
-      bad |= !(p.v[i].norm() * dt < 0.2 * p.r[i]);  // also catches NaN
+      bad |= !(p.v[i].squaredNorm() * dt * dt < 0.04 * p.r[i] * p.r[i]);  // also catches NaN
     }
     s.time += dt;
     ++s.step;
+    times_.integrate += omp_get_wtime() - t0;
     if (bad) report_instability(s, dt);
   }
 
@@ -138,26 +208,24 @@ class Engine final : public EngineBase {
     throw InstabilityError(fmt::format("numerical instability at step {}", s.step));
   }
 
-  void ensure_sizes(const System& s) {
-    const std::size_t n = s.p.size();
-    for (int w = 0; w < Walls::kCount; ++w) {
-      wall_hist_[w].resize(n);
-      wall_active_[w].resize(n, 0);
-      wall_f_[w].resize(n, Vec3::Zero());
-      wall_fn_[w].resize(n, 0);
-      wall_ft_[w].resize(n, 0);
-      wall_ov_[w].resize(n, 0);
-      wall_e_[w].resize(n, 0);
-    }
-  }
-
   static std::uint64_t key(std::int64_t a, std::int64_t b) {
     const auto lo = static_cast<std::uint64_t>(std::min(a, b));
     const auto hi = static_cast<std::uint64_t>(std::max(a, b));
     return (lo << 32) | hi;
   }
 
-  /// Rebuild the list; histories follow their pairs through the re-sort.
+  /// Walls moved (or changed) by more than half the skin since the last build.
+  bool walls_moved(const Walls& w) const {
+    const Real half = 0.5 * verlet_.skin();
+    for (int k = 0; k < Walls::kCount; ++k)
+      if (w.active[k] != walls_build_.active[k]) return true;
+    return std::abs(w.top_z - walls_build_.top_z) > half ||
+           std::abs(w.bottom_z - walls_build_.bottom_z) > half ||
+           std::abs(w.die_radius - walls_build_.die_radius) > half;
+  }
+
+  /// Rebuild the pair list and the wall candidates; histories follow their
+  /// pairs through the re-sort.
   void rebuild(System& s) {
     Particles& p = s.p;
     std::vector<std::pair<std::uint64_t, Index>> old;
@@ -174,24 +242,40 @@ class Engine final : public EngineBase {
     hist_.assign(np, History{});
     active_.assign(np, 0);
     fpair_.resize(np);
-    if constexpr (Law::kTorque) {
-      tipair_.resize(np);
-      tjpair_.resize(np);
+    if constexpr (Law::kTorque) arm_.resize(np);
+    if constexpr (Law::kMoments) {
+      mi_.resize(np);
+      mj_.resize(np);
     }
     obs_fn_.assign(np, 0);
     obs_ft_.assign(np, 0);
     obs_ov_.assign(np, 0);
     obs_e_.assign(np, 0);
-    if (old.empty()) return;
+    if (!old.empty()) {
 #pragma omp parallel for schedule(static)
-    for (std::size_t k = 0; k < np; ++k) {
-      const std::uint64_t kk = key(p.id[list_.i[k]], p.id[list_.j[k]]);
-      auto it = std::lower_bound(old.begin(), old.end(), std::make_pair(kk, Index(-1)));
-      if (it != old.end() && it->first == kk) {
-        hist_[k] = old_hist[it->second];
-        active_[k] = 1;
+      for (std::size_t k = 0; k < np; ++k) {
+        const std::uint64_t kk = key(p.id[list_.i[k]], p.id[list_.j[k]]);
+        auto it = std::lower_bound(old.begin(), old.end(), std::make_pair(kk, Index(-1)));
+        if (it != old.end() && it->first == kk) {
+          hist_[k] = old_hist[it->second];
+          active_[k] = 1;
+        }
       }
     }
+    // Wall candidates: particles within skin + reach of a wall surface.
+    const Walls& wl = s.walls;
+    const Real lim = verlet_.skin() + verlet_.reach();
+    for (int w = 0; w < Walls::kCount; ++w) {
+      cand_[w].clear();
+      if (!wl.active[w]) continue;
+      for (std::size_t i = 0; i < p.size(); ++i) {
+        const Real gap = -wall_geometry(s, w, i).delta;
+        if (gap < lim || wall_active_[w][i]) cand_[w].push_back(Index(i));
+      }
+      wall_f_[w].assign(cand_[w].size(), Vec3::Zero());
+      wall_touch_[w].assign(cand_[w].size(), 0);
+    }
+    walls_build_ = wl;
   }
 
   template <class T>
@@ -202,15 +286,20 @@ class Engine final : public EngineBase {
   }
 
   void forces(System& s, Real dt) {
-    if (list_.size() == 0 && !built_once_) {
+    double t0 = omp_get_wtime();
+    if (!built_once_ || verlet_.needs_rebuild(s.p) || walls_moved(s.walls)) {
       built_once_ = true;
       rebuild(s);
-    } else if (verlet_.needs_rebuild(s.p)) {
-      rebuild(s);
     }
+    double t1 = omp_get_wtime();
+    times_.neighbor += t1 - t0;
     pair_pass(s, dt);
-    gather(s, dt);
-    wall_loads(s);
+    t0 = omp_get_wtime();
+    times_.pairs += t0 - t1;
+    gather(s);
+    wall_pass(s, dt);
+    if constexpr (Law::kMoments) apply_moments(s, dt);
+    times_.gather_walls += omp_get_wtime() - t0;
   }
 
   void pair_pass(System& s, Real dt) {
@@ -222,14 +311,29 @@ class Engine final : public EngineBase {
       const Vec3 d = p.x[b] - p.x[a];
       const Real rs = list_.rsum[k];
       if (d.squaredNorm() >= rs * rs) {
+        if constexpr (Law::kReachesBeyondContact) {
+          if (Law::bridged(hist_[k])) {  // apart, but the bridge holds until S_rup
+            const ContactGeometry g = sphere_sphere(p.x[a], p.x[b], p.r[a], p.r[b], p.v[a],
+                                                    p.v[b], p.w[a], p.w[b], 1.0 / list_.inv_msum[k]);
+            fpair_[k] = Law::eval_separated(g, pp_, hist_[k]).f;
+            active_[k] = Law::bridged(hist_[k]);
+            if constexpr (Law::kTorque) arm_[k].setZero();
+            if constexpr (Law::kMoments) {
+              mi_[k].setZero();
+              mj_[k].setZero();
+            }
+            continue;
+          }
+        }
         if (active_[k]) {
           hist_[k] = History{};
           active_[k] = 0;
         }
         fpair_[k].setZero();
-        if constexpr (Law::kTorque) {
-          tipair_[k].setZero();
-          tjpair_[k].setZero();
+        if constexpr (Law::kTorque) arm_[k].setZero();
+        if constexpr (Law::kMoments) {
+          mi_[k].setZero();
+          mj_[k].setZero();
         }
         continue;
       }
@@ -238,9 +342,10 @@ class Engine final : public EngineBase {
       const PairForce pf = Law::eval(g, pp_, hist_[k], dt);
       active_[k] = 1;
       fpair_[k] = pf.f;
-      if constexpr (Law::kTorque) {
-        tipair_[k] = pf.ti;
-        tjpair_[k] = pf.tj;
+      if constexpr (Law::kTorque) arm_[k] = pf.arm;
+      if constexpr (Law::kMoments) {
+        mi_[k] = pf.mi;
+        mj_[k] = pf.mj;
       }
     }
   }
@@ -255,135 +360,133 @@ class Engine final : public EngineBase {
                         1.0 / p.inv_m[i]);
   }
 
-  void gather(System& s, Real dt) {
+  /// Per particle, in the list's fixed order: weight + pair forces and torques.
+  void gather(System& s) {
     Particles& p = s.p;
-    const Walls& wl = s.walls;
     const std::size_t n = p.size();
+    if constexpr (Law::kMoments) roll_.resize(n);
     const Vec3 g = s.gravity;
 #pragma omp parallel for schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
       Vec3 f = p.m[i] * g;
-      Vec3 t = Vec3::Zero();
+      Vec3 arm = Vec3::Zero(), mom = Vec3::Zero();
       for (Index k = list_.first_start[i]; k < list_.first_start[i + 1]; ++k) {
         f += fpair_[k];
-        if constexpr (Law::kTorque) t += tipair_[k];
+        if constexpr (Law::kTorque) arm += arm_[k];
+        if constexpr (Law::kMoments) mom += mi_[k];
       }
       for (Index q = list_.second_start[i]; q < list_.second_start[i + 1]; ++q) {
         const Index k = list_.second_pair[q];
         f -= fpair_[k];
-        if constexpr (Law::kTorque) t += tjpair_[k];
+        if constexpr (Law::kTorque) arm += arm_[k];
+        if constexpr (Law::kMoments) mom += mj_[k];
       }
-      for (int w = 0; w < Walls::kCount; ++w) {
-        if (!wl.active[w]) {
-          wall_f_[w][i].setZero();
-          wall_active_[w][i] = 0;
-          continue;
-        }
+      p.f[i] = f;
+      if constexpr (Law::kTorque) p.t[i] = p.r[i] * arm;
+      if constexpr (Law::kMoments) roll_[i] = mom;
+    }
+  }
+
+  /// Moment laws act after the walls added theirs, limited per particle.
+  void apply_moments(System& s, Real dt) {
+    Particles& p = s.p;
+    const std::size_t n = p.size();
+#pragma omp parallel for schedule(static)
+    for (std::size_t i = 0; i < n; ++i)
+      p.t[i] += Law::limit_moments(roll_[i], p.w[i], p.inv_I[i], dt);
+  }
+
+  /// Walls one after another (a particle may touch two), each over its candidates.
+  void wall_pass(System& s, Real dt) {
+    Particles& p = s.p;
+    WallLoads loads;
+    for (int w = 0; w < Walls::kCount; ++w) {
+      const std::size_t nc = cand_[w].size();
+      if (nc == 0) continue;
+#pragma omp parallel for schedule(static)
+      for (std::size_t q = 0; q < nc; ++q) {
+        const Index i = cand_[w][q];
         const ContactGeometry cg = wall_geometry(s, w, i);
+        wall_touch_[w][q] = 0;
         if (cg.delta <= 0) {
+          if constexpr (Law::kReachesBeyondContact) {
+            if (Law::bridged(wall_hist_[w][i])) {
+              const Vec3 f = Law::eval_separated(cg, pw_, wall_hist_[w][i]).f;
+              wall_active_[w][i] = Law::bridged(wall_hist_[w][i]);
+              wall_f_[w][q] = f;
+              p.f[i] += f;
+              continue;
+            }
+          }
           if (wall_active_[w][i]) {
             wall_hist_[w][i] = History{};
             wall_active_[w][i] = 0;
           }
-          wall_f_[w][i].setZero();
+          wall_f_[w][q].setZero();
           continue;
         }
+        wall_touch_[w][q] = 1;
         const PairForce pf = Law::eval(cg, pw_, wall_hist_[w][i], dt);
         wall_active_[w][i] = 1;
-        wall_f_[w][i] = pf.f;
-        f += pf.f;
-        if constexpr (Law::kTorque) t += pf.ti;
+        wall_f_[w][q] = pf.f;
+        p.f[i] += pf.f;
+        if constexpr (Law::kTorque) p.t[i] += p.r[i] * pf.arm;
+        if constexpr (Law::kMoments) roll_[i] += pf.mi;
       }
-      p.f[i] = f;
-      p.t[i] = t;
+      // force on the wall = - force on the particles, positive when compressive
+      struct Acc {
+        Real axial = 0, radial = 0;
+        long n = 0;
+        Acc& operator+=(const Acc& o) {
+          axial += o.axial;
+          radial += o.radial;
+          n += o.n;
+          return *this;
+        }
+      };
+      const Acc a = blocked_sum<Acc>(nc, [&](std::size_t q) {
+        const Index i = cand_[w][q];
+        const Vec3& f = wall_f_[w][q];
+        Acc r;
+        r.n = wall_touch_[w][q];
+        r.axial = f.z();
+        if (w == Walls::kDie) {
+          const Real rho = std::sqrt(p.x[i].x() * p.x[i].x() + p.x[i].y() * p.x[i].y());
+          if (rho > 0) r.radial = -(f.x() * p.x[i].x() + f.y() * p.x[i].y()) / rho;
+        }
+        return r;
+      });
+      if (w == Walls::kBottom) {
+        loads.bottom = a.axial;
+        loads.n_bottom = a.n;
+      } else if (w == Walls::kTop) {
+        loads.top = -a.axial;
+        loads.n_top = a.n;
+      } else {
+        loads.die_radial = a.radial;
+        loads.die_axial = a.axial;
+        loads.n_die = a.n;
+      }
     }
-  }
-
-  void wall_loads(System& s) {
-    const Particles& p = s.p;
-    const std::size_t n = p.size();
-    struct Acc {
-      Real top = 0, bottom = 0, radial = 0, axial = 0;
-      long nt = 0, nb = 0, nd = 0;
-      Acc& operator+=(const Acc& o) {
-        top += o.top; bottom += o.bottom; radial += o.radial; axial += o.axial;
-        nt += o.nt; nb += o.nb; nd += o.nd;
-        return *this;
-      }
-    };
-    const Acc a = blocked_sum<Acc>(n, [&](std::size_t i) {
-      Acc r;
-      // force on a wall = - force the wall exerts on the particle
-      r.bottom = wall_f_[Walls::kBottom][i].z();
-      r.top = -wall_f_[Walls::kTop][i].z();
-      const Vec3& fd = wall_f_[Walls::kDie][i];
-      const Real rho = std::hypot(p.x[i].x(), p.x[i].y());
-      if (rho > 0) r.radial = -(fd.x() * p.x[i].x() + fd.y() * p.x[i].y()) / rho;
-      r.axial = fd.z();
-      r.nb = wall_active_[Walls::kBottom][i];
-      r.nt = wall_active_[Walls::kTop][i];
-      r.nd = wall_active_[Walls::kDie][i];
-      return r;
-    });
-    s.loads = {a.top, a.bottom, a.radial, a.axial, a.nt, a.nb, a.nd};
-  }
-
-  Observables observe(const System& s) override {
-    const Particles& p = s.p;
-    const std::size_t np = list_.size(), n = p.size();
-#pragma omp parallel for schedule(static)
-    for (std::size_t k = 0; k < np; ++k) {
-      obs_fn_[k] = obs_ft_[k] = obs_ov_[k] = obs_e_[k] = 0;
-      if (!active_[k]) continue;
-      const Index a = list_.i[k], b = list_.j[k];
-      const ContactGeometry g = sphere_sphere(p.x[a], p.x[b], p.r[a], p.r[b], p.v[a], p.v[b],
-                                              p.w[a], p.w[b], 1.0 / list_.inv_msum[k]);
-      History copy = hist_[k];
-      const PairForce pf = Law::eval(g, pp_, copy, 0.0);
-      obs_fn_[k] = pf.fn;
-      obs_ft_[k] = pf.ft;
-      obs_ov_[k] = g.delta;
-      obs_e_[k] = pf.energy;
-    }
-#pragma omp parallel for schedule(static)
-    for (std::size_t i = 0; i < n; ++i)
-      for (int w = 0; w < Walls::kCount; ++w) {
-        wall_fn_[w][i] = wall_ft_[w][i] = wall_ov_[w][i] = wall_e_[w][i] = 0;
-        if (!wall_active_[w][i]) continue;
-        const ContactGeometry g = wall_geometry(s, w, i);
-        History copy = wall_hist_[w][i];
-        const PairForce pf = Law::eval(g, pw_, copy, 0.0);
-        wall_fn_[w][i] = pf.fn;
-        wall_ft_[w][i] = pf.ft;
-        wall_ov_[w][i] = g.delta;
-        wall_e_[w][i] = pf.energy;
-      }
-    Observables o;
-    o.elastic_energy = blocked_sum<Real>(np, [&](std::size_t k) { return obs_e_[k]; }) +
-                       blocked_sum<Real>(n, [&](std::size_t i) {
-                         return wall_e_[0][i] + wall_e_[1][i] + wall_e_[2][i];
-                       });
-    o.kinetic_energy = blocked_sum<Real>(n, [&](std::size_t i) {
-      Real e = 0.5 * p.v[i].squaredNorm() / p.inv_m[i];
-      if constexpr (Law::kTorque) e += 0.5 * p.w[i].squaredNorm() / p.inv_I[i];
-      return e;
-    });
-    o.n_contacts = blocked_sum<long>(np, [&](std::size_t k) { return long(active_[k]); });
-    o.n_wall_contacts = s.loads.n_top + s.loads.n_bottom + s.loads.n_die;
-    return o;
+    s.loads = loads;
   }
 
   Params pp_, pw_;
+  KernelTimes times_;
   VerletList verlet_;
   PairList list_;
   bool built_once_ = false;
+  Walls walls_build_;
   std::vector<History> hist_;
   std::vector<std::uint8_t> active_;
-  std::vector<Vec3> fpair_, tipair_, tjpair_;
+  std::vector<Vec3> fpair_, arm_, mi_, mj_, roll_;
   std::vector<Real> obs_fn_, obs_ft_, obs_ov_, obs_e_;
+  // per wall: histories and contact flags per particle; forces per candidate
   std::vector<History> wall_hist_[Walls::kCount];
   std::vector<std::uint8_t> wall_active_[Walls::kCount];
+  std::vector<Index> cand_[Walls::kCount];
   std::vector<Vec3> wall_f_[Walls::kCount];
+  std::vector<std::uint8_t> wall_touch_[Walls::kCount];  // per candidate: surfaces touch
   std::vector<Real> wall_fn_[Walls::kCount], wall_ft_[Walls::kCount], wall_ov_[Walls::kCount],
       wall_e_[Walls::kCount];
 };

@@ -165,7 +165,7 @@ class Section {
     for (const auto& s : schema())
       if (s.section == section_) allowed.push_back(s.key);
     for (auto it = node_.begin(); it != node_.end(); ++it) {
-      const std::string k = it->first.as<std::string>();
+      const std::string k = it->first.IsScalar() ? it->first.Scalar() : show(it->first);
       if (std::find(allowed.begin(), allowed.end(), k) == allowed.end())
         errs_.push_back(fmt::format("unknown key '{}'{}; allowed in '{}': {}", where(k),
                                     suggest(k, allowed), path_.empty() ? "(top level)" : path_,
@@ -256,6 +256,9 @@ Scene parse_scene(const std::string& text, const std::string& source) {
     sc.from_file = f.string();
     if (!std::filesystem::exists(f))
       errs.push_back(fmt::format("particles.from_file = '{}': no such file", sc.from_file));
+    if (parts.has("count"))
+      errs.push_back("particles.count is given but particles.from_file sets the particles; "
+                     "remove one of them");
   } else {
     sc.count = parts.integer("count");
   }
@@ -291,7 +294,43 @@ Scene parse_scene(const std::string& text, const std::string& source) {
   sc.restitution = contact.number("restitution");
   sc.mu_pp = contact.number("friction_particle");
   sc.mu_pw = contact.number("friction_wall");
+  sc.rolling = contact.string("rolling");
+  if (contact.has("yield_pressure")) sc.yield_pressure = contact.number("yield_pressure");
+  if (contact.has("rolling_friction")) sc.mu_roll = contact.number("rolling_friction");
+  if (sc.normal == "thornton_ning" && sc.yield_pressure == 0)
+    errs.push_back("contact.yield_pressure is required with contact.normal = thornton_ning "
+                   "(the paper: 300e6 Pa)");
+  if (sc.normal != "thornton_ning" && contact.has("yield_pressure"))
+    errs.push_back(fmt::format("contact.yield_pressure is given but contact.normal = {} does not "
+                               "use it; remove it or choose thornton_ning", sc.normal));
+  if (sc.normal == "thornton_ning" && sc.restitution != 1)
+    errs.push_back(fmt::format("contact.restitution = {:g}: thornton_ning has no dashpot (it "
+                               "dissipates by plasticity); allowed: 1", sc.restitution));
+  if (sc.rolling != "off" && !contact.has("rolling_friction"))
+    errs.push_back(fmt::format("contact.rolling_friction is required with contact.rolling = {}",
+                               sc.rolling));
+  if (sc.rolling == "off" && contact.has("rolling_friction"))
+    errs.push_back("contact.rolling_friction is given but contact.rolling = off does not use it");
+  if (sc.rolling != "off" && sc.tangential == "off")
+    errs.push_back(fmt::format("contact.rolling = {} needs a tangential law: a frictionless "
+                               "sphere does not roll; allowed: tangential mindlin_deresiewicz "
+                               "or mindlin_incremental", sc.rolling));
   contact.finish();
+
+  Section cap(root["capillary"], "capillary", "capillary", errs);
+  sc.capillary = cap.string("model");
+  sc.surface_tension = cap.number("surface_tension");
+  sc.contact_angle = cap.number("contact_angle");
+  sc.liquid_content = cap.number("liquid_content");
+  sc.s_min = cap.has("s_min") ? cap.number("s_min") : 1e-3 * 0.25 * (sc.d_min + sc.d_max);
+  sc.exact_wall_bridge = cap.string("wall_form") == "exact";
+  if (sc.capillary == "off" && root["capillary"] && root["capillary"].IsMap())
+    for (auto it = root["capillary"].begin(); it != root["capillary"].end(); ++it)
+      if (!it->first.IsScalar() || it->first.Scalar() != "model")
+        errs.push_back(fmt::format("capillary.{} is given but capillary.model = off does not use "
+                                   "it; set model: pendular or remove it",
+                                   show(it->first)));
+  cap.finish();
 
   Section ts(root["time_step"], "time_step", "time_step", errs);
   sc.dt_fraction = ts.number("fraction");
@@ -347,6 +386,7 @@ Scene parse_scene(const std::string& text, const std::string& source) {
         }
       } else if (s.type == "hold") {
         s.steps = body.integer("steps");
+        s.mass_scaling = sc.stages.empty() ? 1.0 : sc.stages.back().mass_scaling;
       }
       if (find_spec("stage", "type")->choices.end() !=
           std::find(find_spec("stage", "type")->choices.begin(),
@@ -373,7 +413,8 @@ Scene parse_scene(const std::string& text, const std::string& source) {
       errs.push_back("stages[0]: without particles.from_file the first stage must be 'fill' "
                      "(it creates the particles)");
   }
-  top.finish({"particles", "die", "walls", "contact", "time_step", "neighbor", "output", "stages"});
+  top.finish({"particles", "die", "walls", "contact", "capillary", "time_step", "neighbor",
+              "output", "stages"});
 
   if (!errs.empty()) {
     std::string msg = fmt::format("{}: {} problem{} in the scene:", source, errs.size(),
@@ -386,7 +427,7 @@ Scene parse_scene(const std::string& text, const std::string& source) {
 
 Scene load_scene(const std::string& path) {
   std::ifstream in(path);
-  if (!in) throw SceneError(fmt::format("cannot read scene file '{}'", path));
+  if (!in) throw std::runtime_error(fmt::format("cannot read scene file '{}'", path));
   std::stringstream ss;
   ss << in.rdbuf();
   return parse_scene(ss.str(), path);

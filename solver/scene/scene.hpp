@@ -38,6 +38,12 @@ struct Scene {
   bool wall_rigid = false;
   std::string normal = "hertz", tangential = "mindlin_deresiewicz";
   Real restitution = 1, mu_pp = 0.3, mu_pw = 0.1;
+  Real yield_pressure = 0;
+  std::string rolling = "off";
+  Real mu_roll = 0;
+  std::string capillary = "off";
+  Real surface_tension = 0.073, contact_angle = 0, liquid_content = 0.05, s_min = 0;
+  bool exact_wall_bridge = false;
   Real dt_fraction = 0.2, max_overlap_ratio = 0.05;
   Real skin = 0;
   long output_every = 200;

@@ -76,17 +76,46 @@ std::vector<KeySpec> build() {
     v.push_back(s);
   }
   // contact
-  v.push_back(choice("contact", "normal", "hertz", {"hertz"}, "Normal contact law."));
+  v.push_back(choice("contact", "normal", "hertz", {"hertz", "thornton_ning"},
+                     "Normal contact law: elastic Hertz, or the elastic-perfectly-plastic law of "
+                     "Thornton & Ning (1998)."));
+  v.push_back(optional(num("contact", "yield_pressure", "Pa", "", 0, 1e12, true, false,
+                           "Limiting contact pressure p_y of thornton_ning (required there, "
+                           "refused with hertz).")));
   v.push_back(choice("contact", "tangential", "mindlin_deresiewicz",
                      {"mindlin_deresiewicz", "mindlin_incremental", "off"},
                      "Tangential law: the paper's Mindlin-Deresiewicz form from the stored "
                      "displacement, its incremental form, or none (frictionless)."));
   v.push_back(num("contact", "restitution", "-", "1.0", 0, 1, true, false,
-                  "Coefficient of restitution of the Hertz dashpot (Tsuji form); 1 = elastic."));
+                  "Coefficient of restitution of the Hertz dashpot (Tsuji form); 1 = elastic. "
+                  "thornton_ning dissipates by plasticity and takes no dashpot (must be 1)."));
+  v.push_back(choice("contact", "rolling", "off", {"off", "constant_torque", "epsd"},
+                     "Rolling resistance: the paper's constant torque -mu_r R |F_n| w/|w| "
+                     "(regularised: it never reverses w within a step), or the EPSD "
+                     "spring-slider of Ai et al. (2011)."));
+  v.push_back(optional(num("contact", "rolling_friction", "-", "", 0, 10, false, false,
+                           "Rolling friction coefficient mu_r (required when rolling is on; "
+                           "the paper: 0.2).")));
   v.push_back(num("contact", "friction_particle", "-", "0.3", 0, 10, false, false,
                   "Sliding friction mu_s, particle-particle."));
   v.push_back(num("contact", "friction_wall", "-", "0.1", 0, 10, false, false,
                   "Sliding friction mu_s, particle-wall."));
+  // capillary bridges
+  v.push_back(choice("capillary", "model", "off", {"off", "pendular"},
+                     "Pendular liquid bridges between particles and with walls; the neighbour "
+                     "search reaches the rupture distance only when on."));
+  v.push_back(num("capillary", "surface_tension", "N/m", "0.073", 0, 10, true, false,
+                  "Liquid surface tension gamma."));
+  v.push_back(num("capillary", "contact_angle", "rad", "0", 0, 1.5, false, false,
+                  "Contact angle theta_c."));
+  v.push_back(num("capillary", "liquid_content", "-", "0.05", 0, 0.5, true, false,
+                  "Liquid volume per particle as a fraction of its solid volume (phi)."));
+  v.push_back(optional(num("capillary", "s_min", "m", "", 0, kInf, true, false,
+                           "Smallest gap in the bridge force (roughness); default 1e-3 of the "
+                           "mean particle radius.")));
+  v.push_back(choice("capillary", "wall_form", "paper", {"paper", "exact"},
+                     "Particle-wall bridge: the paper's small-gap form or the exact "
+                     "sphere-plate form."));
   // time step
   v.push_back(num("time_step", "fraction", "-", "0.2", 0, 1, true, false,
                   "Time step as a fraction of the critical step min(Rayleigh step of the "
@@ -126,7 +155,7 @@ std::vector<KeySpec> build() {
                   "Stop settling at this simulated time even if not settled (recorded)."));
   for (const char* st : {"stage.compact", "stage.unload"}) {
     v.push_back(num(st, "velocity", "m/s", "", 0, kInf, true, false,
-                    "Upper-punch speed (down when compacting, up when unloading)."));
+                    "Upper-punch speed (down when compacting; up when unloading, until no particle touches the punch or it no longer pushes on the compact)."));
     v.push_back(num(st, "mass_scaling", "-", "", 1, 1e16, false, false,
                     std::string("Inertia factor s on m and I (weight stays m g); default: ") +
                         (std::string(st) == "stage.compact" ? "1." : "that of the previous stage.")));
@@ -177,10 +206,10 @@ std::string describe_range(const KeySpec& s) {
   if (s.type == KeyType::NumberList) what = "a list of numbers, each";
   const bool has_lo = s.lo > -kInf, has_hi = s.hi < kInf;
   if (has_lo && has_hi)
-    return fmt::format("{} with {:g} {} value {} {:g}", what, s.lo, s.lo_open ? "<" : "<=",
+    return fmt::format("{} with {:.12g} {} value {} {:.12g}", what, s.lo, s.lo_open ? "<" : "<=",
                        s.hi_open ? "<" : "<=", s.hi);
-  if (has_lo) return fmt::format("{} {} {:g}", what, s.lo_open ? ">" : ">=", s.lo);
-  if (has_hi) return fmt::format("{} {} {:g}", what, s.hi_open ? "<" : "<=", s.hi);
+  if (has_lo) return fmt::format("{} {} {:.12g}", what, s.lo_open ? ">" : ">=", s.lo);
+  if (has_hi) return fmt::format("{} {} {:.12g}", what, s.hi_open ? "<" : "<=", s.hi);
   return what;
 }
 

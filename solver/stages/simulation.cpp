@@ -42,10 +42,27 @@ Simulation::Simulation(Scene scene, RunOptions opt) : scene_(std::move(scene)), 
   pp_ = mix(scene_.particle, scene_.particle, scene_.mu_pp, scene_.restitution);
   pw_ = scene_.wall_rigid ? mix_rigid(scene_.particle, scene_.mu_pw, scene_.restitution)
                           : mix(scene_.particle, scene_.wall, scene_.mu_pw, scene_.restitution);
+  for (InteractionSpec* sp : {&pp_, &pw_}) {
+    sp->yield_pressure = scene_.yield_pressure;
+    sp->mu_roll = scene_.mu_roll;
+    sp->gamma_cos = scene_.surface_tension * std::cos(scene_.contact_angle);
+    sp->contact_angle = scene_.contact_angle;
+    sp->liquid_fraction = scene_.liquid_content;
+    sp->s_min = scene_.s_min;
+    sp->exact_wall_bridge = scene_.exact_wall_bridge;
+  }
+  pw_.wall = true;
   LawChoice lc;
   lc.normal = scene_.normal;
   lc.tangential = scene_.tangential;
-  engine_ = make_engine(lc, pp_, pw_, scene_.skin, 0.0);
+  lc.rolling = scene_.rolling;
+  lc.bridge = scene_.capillary == "off" ? "off" : "pendular";
+  Real reach = 0;
+  if (lc.bridge != "off")
+    reach = CapillaryPendular::reach(CapillaryPendular::Params::make(pp_),
+                                     CapillaryPendular::Params::make(pw_), 0.5 * scene_.d_max);
+  reach_ = reach;
+  engine_ = make_engine(lc, pp_, pw_, scene_.skin, reach);
   sys_.walls.die_radius = 0.5 * scene_.die_diameter;
   sys_.gravity = Vec3(0, 0, -scene_.gravity);
   if (!scene_.from_file.empty()) load_file(scene_.from_file);
@@ -324,9 +341,15 @@ void Simulation::run_stage(const StageSpec& st, RunRecord& rec) {
       const Real frac = st.target_packing > 0 ? phi / st.target_packing : 0;
       progress(st, frac, false);
     } else if (st.type == "unload") {
+      // The punch has left the compact when it no longer pushes on it. With liquid
+      // bridges a few particles may stay stuck to the punch face, so "no particle
+      // touching" alone would never come.
       if (sys_.loads.n_top == 0) {
         done = true;
         stop = "contact_lost";
+      } else if (sys_.loads.top <= 0) {
+        done = true;
+        stop = "punch_force_zero";
       }
       progress(st, 0, false);
     } else if (st.type == "hold") {
@@ -390,7 +413,12 @@ RunRecord Simulation::run() {
                    {"finished", iso_now()},
                    {"packing_definition",
                     "sum of sphere volumes / (pi D^2/4 x punch gap); overlaps not subtracted"}};
+  rec.str_attrs["capillary"] = scene_.capillary;
+  rec.str_attrs["rolling"] = scene_.rolling;
   rec.num_attrs = {{"threads", double(opt_.threads)},
+                   {"neighbor_skin", scene_.skin},
+                   {"neighbor_reach", reach_},
+                   {"capillary_s_min", scene_.capillary == "off" ? 0.0 : scene_.s_min},
                    {"seed", double(scene_.seed)},
                    {"wall_time_s", wall},
                    {"particles", double(sys_.p.size())},

@@ -31,6 +31,7 @@ class Simulation {
   InteractionSpec pp_spec() const { return pp_; }
   InteractionSpec pw_spec() const { return pw_; }
   CriticalStep critical(Real mass_scaling) const;
+  Real reach() const { return reach_; }
   Real dt_for(Real mass_scaling) const;
 
   /// Random non-overlapping particles in the die up to height `height` (grows if
@@ -52,6 +53,7 @@ class Simulation {
   InteractionSpec pp_, pw_;
   std::unique_ptr<EngineBase> engine_;
   Real volume_ = 0;
+  Real reach_ = 0;  // neighbour reach beyond contact (rupture gap of the largest bridge) [m]
   Real d_mean_ = 0;
   bool primed_ = false;
   double wall_start_ = 0, last_progress_ = 0, stage_wall_start_ = 0;
