@@ -9,7 +9,7 @@ set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
-option(DEM_NATIVE "Tune for the build machine (-march=native)" OFF)
+option(DEM_NATIVE "Tune for the build machine (-march=native); the bits then match on this CPU model only" ON)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenMP REQUIRED)

@@ -19,7 +19,12 @@ namespace detail {
 inline Vec3 rotate_into_plane(const Vec3& s, const Vec3& n) {
   const Real len2 = s.squaredNorm();
   if (len2 == 0) return s;
-  Vec3 p = s - s.dot(n) * n;
+  const Real sn = s.dot(n);
+  const Vec3 p = s - sn * n;
+  // |s|/|p| = 1/sqrt(1 - x), x = (s.n)^2/|s|^2. The normal turns little in a step, so
+  // x is tiny and the series 1 + x/2 + 3x^2/8 is exact to rounding (error ~ x^3).
+  const Real x = sn * sn / len2;
+  if (x < 1e-5) return p * (1 + x * (0.5 + 0.375 * x));
   const Real p2 = p.squaredNorm();
   if (p2 <= 1e-30 * len2) return Vec3::Zero();
   return p * std::sqrt(len2 / p2);
@@ -49,23 +54,22 @@ struct TangentialMindlinPaper {
       h.xi = Vec3::Zero();
       return Vec3::Zero();
     }
-    const Real xi_max = 3.0 * fmax / (16.0 * p.g_star * nr.a);
-    const Real len = xi.norm();
-    if (len == 0) {
+    const Real len2 = xi.squaredNorm();
+    if (len2 == 0) {
       h.xi = xi;
       return Vec3::Zero();
     }
-    const Vec3 dir = xi / len;
-    Real ft;
-    if (len >= xi_max) {  // gross sliding: |F_t| = mu F_n exactly, |xi| capped
-      ft = fmax;
-      xi = xi_max * dir;
-    } else {
-      const Real s = 1.0 - len / xi_max;
-      ft = fmax * (1.0 - s * std::sqrt(s));
+    const Real len = std::sqrt(len2);
+    // u = |xi| / xi_max, xi_max = 3 mu F_n / (16 G* a)
+    const Real u = len * (16.0 * p.g_star * nr.a) / (3.0 * fmax);
+    if (u >= 1) {  // gross sliding: |F_t| = mu F_n exactly, |xi| capped at xi_max
+      const Real inv_len = 1.0 / len;
+      h.xi = xi * (1.0 / u);
+      return (-fmax * inv_len) * xi;
     }
+    const Real s = 1.0 - u;
     h.xi = xi;
-    return -ft * dir;
+    return (-fmax * (1.0 - s * std::sqrt(s)) / len) * xi;
   }
 };
 

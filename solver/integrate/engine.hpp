@@ -105,7 +105,7 @@ class Engine final : public EngineBase {
       if (!active_[k]) continue;
       const Index a = list_.i[k], b = list_.j[k];
       const ContactGeometry g = sphere_sphere(p.x[a], p.x[b], p.r[a], p.r[b], p.v[a], p.v[b],
-                                              p.w[a], p.w[b], 1.0 / list_.inv_msum[k]);
+                                              p.w[a], p.w[b], list_.m_star[k]);
       History copy = hist_[k];
       const PairForce pf =
           g.delta > 0 ? Law::eval(g, pp_, copy, 0.0) : Law::eval_separated(g, pp_, copy);
@@ -314,7 +314,7 @@ class Engine final : public EngineBase {
         if constexpr (Law::kReachesBeyondContact) {
           if (Law::bridged(hist_[k])) {  // apart, but the bridge holds until S_rup
             const ContactGeometry g = sphere_sphere(p.x[a], p.x[b], p.r[a], p.r[b], p.v[a],
-                                                    p.v[b], p.w[a], p.w[b], 1.0 / list_.inv_msum[k]);
+                                                    p.v[b], p.w[a], p.w[b], list_.m_star[k]);
             fpair_[k] = Law::eval_separated(g, pp_, hist_[k]).f;
             active_[k] = Law::bridged(hist_[k]);
             if constexpr (Law::kTorque) arm_[k].setZero();
@@ -338,7 +338,7 @@ class Engine final : public EngineBase {
         continue;
       }
       const ContactGeometry g = sphere_sphere(p.x[a], p.x[b], p.r[a], p.r[b], p.v[a], p.v[b],
-                                              p.w[a], p.w[b], 1.0 / list_.inv_msum[k]);
+                                              p.w[a], p.w[b], list_.m_star[k]);
       const PairForce pf = Law::eval(g, pp_, hist_[k], dt);
       active_[k] = 1;
       fpair_[k] = pf.f;

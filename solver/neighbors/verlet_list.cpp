@@ -19,7 +19,7 @@ bool VerletList::needs_rebuild(const Particles& p) const {
 
 void VerletList::refresh_masses(const Particles& p, PairList& out) {
   const std::size_t np = out.size();
-  for (std::size_t k = 0; k < np; ++k) out.inv_msum[k] = p.inv_m[out.i[k]] + p.inv_m[out.j[k]];
+  for (std::size_t k = 0; k < np; ++k) out.m_star[k] = 1.0 / (p.inv_m[out.i[k]] + p.inv_m[out.j[k]]);
 }
 
 std::vector<Index> VerletList::build(Particles& p, PairList& out) {
@@ -110,7 +110,7 @@ std::vector<Index> VerletList::build(Particles& p, PairList& out) {
   out.j.resize(np);
   out.rsum.resize(np);
   out.r_star.resize(np);
-  out.inv_msum.resize(np);
+  out.m_star.resize(np);
 #pragma omp parallel for schedule(dynamic, 256)
   for (Index a = 0; a < n; ++a) {
     Index k = out.first_start[a];
@@ -126,7 +126,7 @@ std::vector<Index> VerletList::build(Particles& p, PairList& out) {
     const Index a = out.i[k], b = out.j[k];
     out.rsum[k] = p.r[a] + p.r[b];
     out.r_star[k] = p.r[a] * p.r[b] / (p.r[a] + p.r[b]);
-    out.inv_msum[k] = p.inv_m[a] + p.inv_m[b];
+    out.m_star[k] = 1.0 / (p.inv_m[a] + p.inv_m[b]);
   }
   // Second-occurrence index (counting sort by j, pairs ascending).
   out.second_start.assign(n + 1, 0);

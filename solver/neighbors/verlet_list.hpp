@@ -14,7 +14,7 @@ struct PairList {
   std::vector<Index> i, j;      // i < j; sorted by i, rows contiguous
   std::vector<Real> rsum;       // R_i + R_j [m]
   std::vector<Real> r_star;     // R_i R_j/(R_i + R_j) [m]
-  std::vector<Real> inv_msum;   // 1/m_i + 1/m_j of the (scaled) inertia [1/kg]
+  std::vector<Real> m_star;     // m_i m_j/(m_i + m_j) of the (scaled) inertia [kg]
   // Gather order, fixed by the list and independent of the thread count:
   std::vector<Index> first_start;   // pairs with i as first: [first_start[i], first_start[i+1])
   std::vector<Index> second_start;  // entries of second_pair with i as second

@@ -10,6 +10,7 @@
 
 #include <fmt/format.h>
 
+#include "integrate/time_step.hpp"
 #include "scene/schema.hpp"
 
 namespace dem {
@@ -80,7 +81,9 @@ class Section {
     return cn && cn.IsMap() && cn[key] && !cn[key].IsNull();
   }
 
-  double number(const std::string& key, double fallback = 0) {
+  /// `extra` is appended to a range error (e.g. the limit a value would break).
+  double number(const std::string& key, double fallback = 0, bool check = true,
+                const std::string& extra = "") {
     const KeySpec& s = spec(key);
     YAML::Node v = value(s);
     if (!v) return default_number(s, fallback);
@@ -90,7 +93,11 @@ class Section {
                                   describe_range(s), s.doc));
       return fallback;
     }
-    check_range(s, key, x, show(v));
+    if (check) {
+      const std::size_t before = errs_.size();
+      check_range(s, key, x, show(v));
+      if (errs_.size() > before && !extra.empty()) errs_.back() += "; " + extra;
+    }
     return x;
   }
 
@@ -333,8 +340,22 @@ Scene parse_scene(const std::string& text, const std::string& source) {
   cap.finish();
 
   Section ts(root["time_step"], "time_step", "time_step", errs);
-  sc.dt_fraction = ts.number("fraction");
   sc.max_overlap_ratio = ts.number("max_overlap_ratio");
+  sc.unsafe_override = ts.boolean("unsafe_override");
+  std::string limit;
+  if (sc.d_min > 0 && sc.particle.density > 0 && sc.particle.youngs > 0 && sc.max_overlap_ratio > 0) {
+    const InteractionSpec pp = mix(sc.particle, sc.particle, 0, 1);
+    const InteractionSpec pw = sc.wall_rigid ? mix_rigid(sc.particle, 0, 1) : mix(sc.particle, sc.wall, 0, 1);
+    const CriticalStep c = critical_step(sc.particle, 0.5 * sc.d_min, 0.5 * sc.d_max, 1.0, pp, pw,
+                                         sc.max_overlap_ratio);
+    limit = fmt::format("a fraction above 1 is a step above the stable limit dt_crit = {:.4g} s "
+                        "without mass scaling ({}); time_step.unsafe_override: true forces it",
+                        c.dt_crit, c.limiting);
+  }
+  sc.dt_fraction = ts.number("fraction", 0.2, !sc.unsafe_override, limit);
+  if (sc.unsafe_override && !(sc.dt_fraction > 0 && sc.dt_fraction <= 1000))
+    errs.push_back(fmt::format("time_step.fraction = {:g} is out of range even with "
+                               "unsafe_override; allowed: 0 < value <= 1000", sc.dt_fraction));
   ts.finish();
 
   Section nb(root["neighbor"], "neighbor", "neighbor", errs);

@@ -45,6 +45,7 @@ struct Scene {
   Real surface_tension = 0.073, contact_angle = 0, liquid_content = 0.05, s_min = 0;
   bool exact_wall_bridge = false;
   Real dt_fraction = 0.2, max_overlap_ratio = 0.05;
+  bool unsafe_override = false;  // accept a step above the stable limit (stability studies)
   Real skin = 0;
   long output_every = 200;
   Real progress_seconds = 0.5;

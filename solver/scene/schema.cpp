@@ -123,6 +123,12 @@ std::vector<KeySpec> build() {
   v.push_back(num("time_step", "max_overlap_ratio", "-", "0.05", 0, 0.5, true, false,
                   "Overlap delta/R* at which the stiffest contact stiffness 2E*a is evaluated "
                   "for the critical step."));
+  {
+    KeySpec s{"time_step", "unsafe_override", KeyType::Bool, "-", "false"};
+    s.doc = "Accept a fraction above 1 (a step above the stable limit), for stability studies; "
+            "a run that then blows up stops with a diagnostic.";
+    v.push_back(s);
+  }
   // neighbour search
   v.push_back(num("neighbor", "skin", "m", "", 0, kInf, true, false,
                   "Verlet skin; default 0.25 diameter_min. The list is rebuilt when a particle "

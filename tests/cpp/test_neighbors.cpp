@@ -166,7 +166,7 @@ void check_csr(const Particles& p, const dem::PairList& l) {
   ASSERT_EQ(l.j.size(), l.i.size());
   ASSERT_EQ(l.rsum.size(), l.i.size());
   ASSERT_EQ(l.r_star.size(), l.i.size());
-  ASSERT_EQ(l.inv_msum.size(), l.i.size());
+  ASSERT_EQ(l.m_star.size(), l.i.size());
   ASSERT_EQ(l.first_start.size(), std::size_t(n) + 1);
   ASSERT_EQ(l.second_start.size(), std::size_t(n) + 1);
   ASSERT_EQ(l.second_pair.size(), l.i.size());
@@ -205,7 +205,7 @@ void check_csr(const Particles& p, const dem::PairList& l) {
     const Index a = l.i[k], b = l.j[k];
     ASSERT_DOUBLE_EQ(l.rsum[k], p.r[a] + p.r[b]);
     ASSERT_DOUBLE_EQ(l.r_star[k], p.r[a] * p.r[b] / (p.r[a] + p.r[b]));
-    ASSERT_DOUBLE_EQ(l.inv_msum[k], p.inv_m[a] + p.inv_m[b]);
+    ASSERT_DOUBLE_EQ(l.m_star[k], 1.0 / (p.inv_m[a] + p.inv_m[b]));
   }
 }
 
@@ -429,7 +429,7 @@ TEST(NeighborList, IdenticalWithOneAndTwoThreads) {
         EXPECT_EQ(l1.j, l->j);
         EXPECT_EQ(l1.rsum, l->rsum);
         EXPECT_EQ(l1.r_star, l->r_star);
-        EXPECT_EQ(l1.inv_msum, l->inv_msum);
+        EXPECT_EQ(l1.m_star, l->m_star);
         EXPECT_EQ(l1.first_start, l->first_start);
         EXPECT_EQ(l1.second_start, l->second_start);
         EXPECT_EQ(l1.second_pair, l->second_pair);
