@@ -59,18 +59,29 @@ struct LeanHertzMindlin {
   }
 };
 
-std::string scene_text(const std::string& packing, const std::string& tangential) {
+// The paper's full contact physics on the same packing.
+const char* kPaperPhysics = R"(contact: {normal: thornton_ning, yield_pressure: 300.0e6, tangential: mindlin_deresiewicz,
+          friction_particle: 0.3, friction_wall: 0.1, rolling: constant_torque, rolling_friction: 0.2}
+capillary: {model: pendular, surface_tension: 0.073, liquid_content: 0.05}
+)";
+
+std::string scene_text(const std::string& packing, const std::string& tangential,
+                       bool paper_physics = false) {
+  std::string contact =
+      paper_physics ? std::string(kPaperPhysics)
+                    : fmt::format("contact: {{normal: hertz, tangential: {}, restitution: 0.5, "
+                                  "friction_particle: 0.3, friction_wall: 0.1}}\n",
+                                  tangential);
   return fmt::format(R"(seed: 1
 gravity: 9.81
 particles: {{from_file: "{}", diameter_min: 25.0e-6, diameter_max: 75.0e-6, density: 5170,
             youngs_modulus: 9.0e9, poisson_ratio: 0.29}}
 die: {{diameter: 1.0e-3, lid_z: 1.239236907e-3}}
-contact: {{normal: hertz, tangential: {}, restitution: 0.5, friction_particle: 0.3, friction_wall: 0.1}}
-neighbor: {{skin: 12.5e-6}}
+{}neighbor: {{skin: 12.5e-6}}
 stages:
   - {{type: hold, steps: 1}}
 )",
-                     packing, tangential);
+                     packing, contact);
 }
 
 struct Result {
@@ -82,7 +93,10 @@ struct Result {
   double pairs_per_particle = 0;
 };
 
-Result run_once(const dem::Scene& scene, int threads, long warm, long steps, bool lean) {
+enum class Row { kFull, kLean, kPaper };
+
+Result run_once(const dem::Scene& scene, int threads, long warm, long steps, Row row) {
+  const bool lean = row == Row::kLean;
   omp_set_num_threads(threads);
   dem::Simulation sim(scene);
   dem::System& sys = sim.system();
@@ -93,8 +107,9 @@ Result run_once(const dem::Scene& scene, int threads, long warm, long steps, boo
                                                            LeanHertzMindlin::make(sim.pw_spec()),
                                                            scene.skin, 0.0);
   else
-    eng = dem::make_engine({scene.normal, scene.tangential}, sim.pp_spec(), sim.pw_spec(),
-                           scene.skin, 0.0);
+    eng = dem::make_engine({scene.normal, scene.tangential, scene.rolling,
+                            scene.capillary == "off" ? "off" : "pendular"},
+                           sim.pp_spec(), sim.pw_spec(), scene.skin, sim.reach());
   eng->prime(sys, dt);
   for (long k = 0; k < warm; ++k) eng->step(sys, dt);
   const dem::KernelTimes t0 = eng->times();
@@ -128,7 +143,7 @@ int main(int argc, char** argv) {
   app.add_option("--steps", steps, "timed steps");
   app.add_option("--repeat", repeat, "runs per row; the best is reported");
   app.add_option("--threads", thread_counts, "thread counts of the rows");
-  app.add_flag("--full-only", full_only, "only the full build's rows");
+  app.add_flag("--full-only", full_only, "only the full build's Hertz-Mindlin rows");
   CLI11_PARSE(app, argc, argv);
   if (!std::filesystem::exists(packing)) {
     fmt::print(stderr, "packing file {} not found (--packing)\n", packing);
@@ -140,17 +155,23 @@ int main(int argc, char** argv) {
   fmt::print("dense benchmark: {} warm-up + {} timed steps, best of {}\n", warm, steps, repeat);
   fmt::print("{:<34} {:>7} {:>14} {:>8} {:>8} {:>8} {:>8} {:>7} {:>7} {:>7}\n", "build", "threads",
              "particle-st/s", "neigh%", "pairs%", "gath+w%", "integ%", "Z", "builds", "pairs/N");
-  for (bool lean : {false, true}) {
-    if (lean && full_only) continue;
+  const dem::Scene paper = dem::parse_scene(
+      scene_text(std::filesystem::absolute(packing).string(), "", true), "bench-paper");
+  for (Row row : {Row::kFull, Row::kLean, Row::kPaper}) {
+    if (row != Row::kFull && full_only) continue;
+    const bool lean = row == Row::kLean;
     for (int th : thread_counts) {
       Result best;
       for (int k = 0; k < repeat; ++k) {
-        Result r = run_once(scene, th, warm, steps, lean);
+        Result r = run_once(row == Row::kPaper ? paper : scene, th, warm, steps, row);
         if (r.pss > best.pss) best = r;
       }
       const double tot = best.t.total();
       fmt::print("{:<34} {:>7} {:>14.4g} {:>8.1f} {:>8.1f} {:>8.1f} {:>8.1f} {:>7.2f} {:>7} {:>7.2f}\n",
-                 lean ? "lean Hertz-Mindlin (no slots)" : "full build (std::visit, Off slots)", th,
+                 row == Row::kPaper ? "paper physics (TN+MD+rolling+cap.)"
+                 : lean             ? "lean Hertz-Mindlin (no slots)"
+                                    : "full build (std::visit, Off slots)",
+                 th,
                  best.pss, 100 * best.t.neighbor / tot, 100 * best.t.pairs / tot,
                  100 * best.t.gather_walls / tot, 100 * best.t.integrate / tot,
                  best.contacts_per_particle, best.builds, best.pairs_per_particle);

@@ -99,7 +99,7 @@ struct ContactLaw {
   }
 
   /// Called only for touching pairs (delta > 0) in this build of the slots.
-  static PairForce eval(const ContactGeometry& g, const Params& p, History& h, Real dt) {
+  [[gnu::always_inline]] static PairForce eval(const ContactGeometry& g, const Params& p, History& h, Real dt) {
     const NormalResult nr = Normal::eval(g, p.n, h.n);
     PairForce out;
     out.fn = nr.fn;

@@ -33,7 +33,7 @@ struct NormalHertz {
   };
   struct History {};
 
-  static NormalResult eval(const ContactGeometry& g, const Params& p, History&) {
+  [[gnu::always_inline]] static NormalResult eval(const ContactGeometry& g, const Params& p, History&) {
     const Real a = std::sqrt(g.r_star * g.delta);
     // F = 4/3 E* sqrt(R*) delta^{3/2} = 4/3 E* a delta
     const Real fe = (4.0 / 3.0) * p.e_star * a * g.delta;

@@ -35,7 +35,7 @@ struct NormalThorntonNing {
     Real delta_p = 0;    // plastic overlap [m]
   };
 
-  static NormalResult eval(const ContactGeometry& g, const Params& p, History& h) {
+  [[gnu::always_inline]] static NormalResult eval(const ContactGeometry& g, const Params& p, History& h) {
     const Real d = g.delta, rs = g.r_star;
     if (d >= h.delta_max) {  // virgin loading
       const Real dy = p.c_y * rs;

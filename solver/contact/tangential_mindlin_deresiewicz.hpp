@@ -46,7 +46,7 @@ struct TangentialMindlinPaper {
   };
 
   /// Force on i. `nr` is the normal law's result (its fn and contact radius a).
-  static Vec3 eval(const ContactGeometry& g, const Params& p, History& h,
+  [[gnu::always_inline]] static Vec3 eval(const ContactGeometry& g, const Params& p, History& h,
                    const NormalResult& nr, Real dt) {
     Vec3 xi = detail::rotate_into_plane(h.xi, g.n) + g.vt * dt;
     const Real fmax = p.mu * nr.fn;
@@ -81,7 +81,7 @@ struct TangentialMindlinIncremental {
     Vec3 ft = Vec3::Zero();  // tangential force on i [N]
   };
 
-  static Vec3 eval(const ContactGeometry& g, const Params& p, History& h,
+  [[gnu::always_inline]] static Vec3 eval(const ContactGeometry& g, const Params& p, History& h,
                    const NormalResult& nr, Real dt) {
     Vec3 ft = detail::rotate_into_plane(h.ft, g.n) - 8.0 * p.g_star * nr.a * dt * g.vt;
     const Real fmax = p.mu * nr.fn;
