@@ -14,3 +14,6 @@ include: "figures/figures.smk"
 rule all:
     input:
         figure_file(PROFILE, "fig03_compaction.pdf"),
+        figure_file(PROFILE, "fig04_density.pdf"),
+        figure_file(PROFILE, "fig05_forces.pdf"),
+        table_file(PROFILE, "compaction.csv"),

@@ -41,11 +41,20 @@ class Run:
                 name: pd.DataFrame({k: ds[()] for k, ds in group.items()})
                 for name, group in f.get("timeseries", {}).items()
             }
+            # Stage attributes: dt, mass_scaling, steps, wall_time_s, stop_reason, ...
+            self.timeseries_attrs = {
+                name: {k: _text(v) for k, v in group.attrs.items()}
+                for name, group in f.get("timeseries", {}).items()
+            }
             self.snapshot_attrs = {
                 label: {k: _text(v) for k, v in group.attrs.items()}
                 for label, group in f.get("snapshots", {}).items()
             }
         self.scene = yaml.safe_load(self.attrs["scene"]) if "scene" in self.attrs else {}
+
+    def stage_attrs(self, stage_name):
+        """Attributes the solver wrote for a stage (by its group name, e.g. "compact")."""
+        return self.timeseries_attrs.get(stage_name, {})
 
     def stage_settings(self, stage_type):
         for stage in self.scene.get("stages", []):

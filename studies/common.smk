@@ -44,3 +44,12 @@ def scene_base(wildcards):
 
 def runs_in_all(wildcards):
     return [run_file(wildcards.profile, c) for c in CASES_IN_ALL]
+
+
+def run_threads(wildcards):
+    """OpenMP threads of one solver run: the profile's `threads`, else 2."""
+    return int(config["profiles"][wildcards.profile].get("threads", 2))
+
+
+def table_file(profile, name):
+    return f"{RESULTS}/{profile}/tables/{name}"

@@ -21,7 +21,7 @@ rule run_case:
         solver="build/dem",
     output:
         f"{RESULTS}/{{profile}}/case{{case}}/run.h5",
-    threads: 2
+    threads: run_threads
     log:
         f"{RESULTS}/{{profile}}/case{{case}}/run.log",
     conda:

@@ -13,8 +13,8 @@ cases:
   2: {target_packing: 0.678}
   3: {target_packing: 0.649}
 
-# Cases the default targets cover; [1, 2, 3] for the paper's full set.
-cases_in_all: [1]
+# Cases the default targets cover: the paper's full set.
+cases_in_all: [1, 2, 3]
 
 # Everything a profile does not override: Table 1 of the paper, SI units.
 scene:
@@ -29,11 +29,19 @@ scene:
   die:
     diameter: 1.0e-3
   contact:
-    normal: hertz
-    restitution: 1.0
+    normal: thornton_ning           # elastic-perfectly-plastic (Thornton & Ning 1998)
+    yield_pressure: 300.0e+6        # p_y
+    restitution: 1.0                # thornton_ning dissipates by plasticity: no dashpot
     tangential: mindlin_deresiewicz
     friction_particle: 0.3
     friction_wall: 0.1
+    rolling: constant_torque
+    rolling_friction: 0.2           # mu_r
+  capillary:
+    model: pendular                 # s_min: the solver's default (1e-3 mean radius)
+    surface_tension: 0.073          # gamma [N/m]
+    liquid_content: 0.05            # V_L, liquid volume / solid volume per particle
+    contact_angle: 0.0
   gravity: 9.81
   time_step:
     fraction: 0.2
@@ -57,30 +65,65 @@ stages:
   unload:
     velocity: 5.0e-5
 
-# Fidelity profiles. The die is kept near 6-7 mean diameters in smoke so that 300 particles
-# still fill several layers; the paper checked that 20-70 diameters change the curve < 2 %.
+# Fidelity profiles. `threads` is the solver's OpenMP thread count of a run (not a scene key):
+# a 300-particle run is no faster on 2 threads, and on a loaded 2-core machine 2 spinning threads
+# ran it 40x slower than 1 thread (measured), so smoke runs single-threaded, two cases at a time.
+#
+# Punch speed and quasi-static compaction (measured on the smoke bed: 300 particles, D = 0.35 mm,
+# full physics, one settled fill recompacted to 0.702 with other speeds). Mass scaling s is
+# time stretched by sqrt(s), so only v sqrt(s) matters: (v, s) = (5e-4, 1e+6) and (5e-5, 1e+8)
+# gave the same curve. At the target packing (0.702):
+#     v sqrt(s) [m/s]   steps    inertial number   kinetic/elastic energy   p at target [MPa]
+#     5                   7.0e+3   8.4e-3            2.4e-2                   37.3
+#     1.6 (smoke)        2.2e+4   2.7e-3            2.1e-3                   36.1 (*)
+#     0.5                 7.0e+4   9.0e-4            2.3e-4                   32.5, 33.4
+#     0.1                 3.5e+5   1.8e-4            9.6e-6                   32.2
+#     0.05                7.0e+5   8.8e-5            2.4e-6                   34.3
+# (*) the smoke pipeline's own fill and a later solver build; the other rows share one fill.
+# So the pressure has converged (to the +-3 % scatter between runs) by v sqrt(s) = 0.5, where
+# I ~ 1e-3; v sqrt(s) = 5 overshoots it by ~12 %, smoke's 1.6 by up to ~9 %. Both ratios are
+# far larger in the first, nearly stress-free part of the travel through a loose bed (p ~ kPa,
+# I ~ p^-1/2): their maxima after 10 % of the travel were I = 0.1 (energy ratio 20-40) at
+# v sqrt(s) >= 0.5, 0.01 (1.5) at 0.1 and 0.005 (0.4) at 0.05. Steps grow as 1/(v sqrt(s)).
+# At the same v sqrt(s), I scales as 1/(compact height), which preview (0.83 mm at 0.702) and paper
+# (1.5 mm) multiply by 0.44 and 0.24 against smoke (0.36 mm): the preview and paper numbers
+# below are that extrapolation, not measured runs. One check of it: 2000 particles, D = 0.6 mm
+# (compact 0.79 mm high), smoke's fill and speed: I = 1.3e-3 at the target (1.2e-3 predicted),
+# energy ratio 3.4e-3, p = 30.4 MPa; 4.2e+4 compaction steps, 140 s on one thread.
 profiles:
   smoke:
+    # Tests and CI: the whole pipeline (3 cases, figures, table) in about a minute on 2 cores.
+    # Strong gravity settles the bed in ~1e5 steps instead of ~1e6, but then outweighs the
+    # liquid bridges (bridge force / weight of a mean particle ~3 instead of ~3e+3): the fill
+    # is denser than a physical one would be.
+    # v sqrt(s) = 1.6: I ~ 3e-3 at the target, not quite quasi-static (pressure a few % high).
+    threads: 1
     scene:
       particles: {count: 300}
       die: {diameter: 0.35e-3}
       output: {every: 100}
     stages:
-      # Strong gravity settles the bed in a few thousand steps instead of ~1e6.
       fill: {gravity_scale: 1000.0, max_time: 0.005, ke_ratio: 1.0e-3}
-      compact: {velocity: 5.0e-4, mass_scaling: 1.0e+8}
+      compact: {velocity: 5.0e-4, mass_scaling: 1.0e+7}
       unload: {velocity: 5.0e-4}
   preview:
+    # v sqrt(s) = 0.63: I ~ 5e-4 at the target (extrapolated), ~1.3e+5 compaction steps.
+    threads: 2
     scene:
       particles: {count: 2000}
       die: {diameter: 0.6e-3}
     stages:
       fill: {gravity_scale: 100.0, max_time: 0.02}
-      compact: {velocity: 1.0e-4, mass_scaling: 1.0e+9}
-      unload: {velocity: 1.0e-4}
+      compact: {velocity: 2.0e-5, mass_scaling: 1.0e+9}
+      unload: {velocity: 2.0e-5}
   paper:
+    # Table 1: N = 10,000, D = 1 mm (20 mean diameters), mass scaling 1e10.
+    # v sqrt(s) = 0.5: I ~ 2e-4 at the target (extrapolated), ~3e+5 compaction steps; the fill
+    # at physical gravity (>= 4e+6 steps) costs far more than the compaction.
+    threads: 2
     scene:
       particles: {count: 10000}
       die: {diameter: 1.0e-3}
     stages:
-      compact: {mass_scaling: 1.0e+10}
+      compact: {velocity: 5.0e-6, mass_scaling: 1.0e+10}
+      unload: {velocity: 5.0e-6}

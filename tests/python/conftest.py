@@ -75,8 +75,10 @@ def tiny_run(dem, tmp_path_factory):
     scene = d / "scene.yaml"
     scene.write_text(TINY_SCENE)
     out = d / "run.h5"
+    # One thread: same result, and on a loaded 2-core machine 2 OpenMP threads ran this scene in
+    # 162 s instead of 5 s (spinning threads without a free core).
     proc = subprocess.run(
-        [str(dem), "run", str(scene), "-o", str(out), "--threads", "2", "--quiet"],
+        [str(dem), "run", str(scene), "-o", str(out), "--threads", "1", "--quiet"],
         capture_output=True,
         text=True,
         timeout=600,

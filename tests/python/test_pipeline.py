@@ -1,7 +1,10 @@
 import subprocess
 import sys
 
+import numpy as np
+import pandas as pd
 import pytest
+import yaml
 
 from conftest import REPO, tool_env
 
@@ -17,13 +20,38 @@ def snakemake(*args, timeout=1800):
     )
 
 
+FIGURES = ["fig03_compaction", "fig04_density", "fig05_forces"]
+TABLE_COLUMNS = [
+    "case", "target_packing", "packing_reached", "consolidation_pressure_pa",
+    "upper_punch_force_n", "inertial_number_max", "energy_ratio_max",
+    "inertial_number_at_target", "energy_ratio_at_target", "packing_after_unloading",
+    "wall_time_fill_s", "wall_time_compact_s", "wall_time_unload_s", "wall_time_total_s",
+]
+
+
 def test_smoke_profile_end_to_end(dem, tmp_path):
     proc = snakemake("-j2", "--config", "profile=smoke", f"results={tmp_path}")
     assert proc.returncode == 0, proc.stderr[-4000:]
-    fig = tmp_path / "smoke" / "figures" / "fig03_compaction.pdf"
-    assert fig.is_file() and fig.stat().st_size > 0
-    assert fig.with_suffix(".png").stat().st_size > 0
-    assert (tmp_path / "smoke" / "case1" / "run.h5").is_file()
+    config = yaml.safe_load((REPO / "studies" / "config.yaml").read_text())
+    cases = [str(c) for c in config["cases_in_all"]]
+    for case in cases:
+        assert (tmp_path / "smoke" / f"case{case}" / "run.h5").is_file()
+    for name in FIGURES:
+        fig = tmp_path / "smoke" / "figures" / f"{name}.pdf"
+        assert fig.read_bytes()[:5] == b"%PDF-", name
+        assert fig.with_suffix(".png").stat().st_size > 0, name
+        assert len(pd.read_csv(fig.with_suffix(".csv"))) > 0, name
+
+    table = pd.read_csv(tmp_path / "smoke" / "tables" / "compaction.csv")
+    assert [str(c) for c in table["case"]] == cases
+    assert np.all(np.isfinite(table[TABLE_COLUMNS].to_numpy(dtype=float)))
+    targets = {str(k): v["target_packing"] for k, v in config["cases"].items()}
+    for _, row in table.iterrows():
+        assert row["target_packing"] == pytest.approx(targets[str(int(row["case"]))])
+        assert row["packing_reached"] == pytest.approx(row["target_packing"], abs=0.005)
+    # A denser compact needs a higher consolidation pressure.
+    by_target = table.sort_values("target_packing")
+    assert by_target["consolidation_pressure_pa"].is_monotonic_increasing
 
 
 @pytest.mark.skip(reason="not yet: a case row added with --config must yield new targets")
