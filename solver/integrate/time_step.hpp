@@ -9,14 +9,17 @@ namespace dem {
 
 struct CriticalStep {
   Real rayleigh = 0;  // pi R_min sqrt(rho s / G) / (0.1631 nu + 0.8766) [s]
-  Real contact = 0;   // min sqrt(m*/k), k = 2 E* a at delta = max_overlap_ratio R* [s]
+  Real contact = 0;   // min sqrt(m*/k_n) and, with friction, sqrt(m_t/k_t), at max_overlap_ratio [s]
   Real dt_crit = 0;   // the smaller of the two [s]
   std::string limiting;  // which one limits, in words
 };
 
-/// r_min, r_max: smallest and largest radius; s: mass-scaling factor.
+/// r_min, r_max: smallest and largest radius; s: mass-scaling factor. With a
+/// tangential law the sliding-rolling mode counts too: stiffness k_t = 8 G* a and
+/// effective inverse mass 1/m_i + 1/m_j + R_i^2/I_i + R_j^2/I_j = 3.5/m* for spheres,
+/// about 1.7 times faster than the normal mode.
 CriticalStep critical_step(const Material& particle, Real r_min, Real r_max, Real s,
                            const InteractionSpec& pp, const InteractionSpec& pw,
-                           Real max_overlap_ratio);
+                           Real max_overlap_ratio, bool tangential = true);
 
 }  // namespace dem

@@ -347,7 +347,7 @@ Scene parse_scene(const std::string& text, const std::string& source) {
     const InteractionSpec pp = mix(sc.particle, sc.particle, 0, 1);
     const InteractionSpec pw = sc.wall_rigid ? mix_rigid(sc.particle, 0, 1) : mix(sc.particle, sc.wall, 0, 1);
     const CriticalStep c = critical_step(sc.particle, 0.5 * sc.d_min, 0.5 * sc.d_max, 1.0, pp, pw,
-                                         sc.max_overlap_ratio);
+                                         sc.max_overlap_ratio, sc.tangential != "off");
     limit = fmt::format("a fraction above 1 is a step above the stable limit dt_crit = {:.4g} s "
                         "without mass scaling ({}); time_step.unsafe_override: true forces it",
                         c.dt_crit, c.limiting);

@@ -82,7 +82,7 @@ Real Simulation::packing() const {
 
 CriticalStep Simulation::critical(Real s) const {
   return critical_step(scene_.particle, 0.5 * scene_.d_min, 0.5 * scene_.d_max, s, pp_, pw_,
-                       scene_.max_overlap_ratio);
+                       scene_.max_overlap_ratio, scene_.tangential != "off");
 }
 
 Real Simulation::dt_for(Real s) const { return scene_.dt_fraction * critical(s).dt_crit; }

@@ -71,7 +71,7 @@ BoxRun run_box(Real dt_fraction, Real restitution, long n_steps, int sample_ever
 
   const dem::InteractionSpec pp = dem::mix(kGlass, kGlass, 0.0, restitution);
   const dem::InteractionSpec pw = dem::mix(kGlass, kGlass, 0.0, restitution);
-  const dem::CriticalStep cs = dem::critical_step(kGlass, rmin, rmax, 1.0, pp, pw, 0.05);
+  const dem::CriticalStep cs = dem::critical_step(kGlass, rmin, rmax, 1.0, pp, pw, 0.05, false);
   const Real dt = dt_fraction * cs.dt_crit;
   dem::LawChoice law;  // hertz, tangential off
   auto eng = dem::make_engine(law, pp, pw, /*skin=*/0.2e-3, /*reach=*/0);
