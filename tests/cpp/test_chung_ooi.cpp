@@ -1,7 +1,7 @@
 // Chung & Ooi (2011, Granular Matter 13:643-656) benchmark tests 1, 2 and 4, run
 // through the full Engine (neighbour list, wall contacts, velocity Verlet).
 //
-// Reference numbers: /work/shared/research/physics-notes.md section 5. The Hertz
+// Reference numbers: ../shared/research/physics-notes.md section 5. The Hertz
 // closed forms (v = relative normal approach speed, m* and R* the effective mass
 // and radius; for a rigid plane m* = m, R* = R, E* = Y/(1-nu^2)):
 //   delta_max = (15 m* v^2 / (16 E* sqrt(R*)))^{2/5}

@@ -1,6 +1,6 @@
 // Chung & Ooi (2011, Granular Matter 13:643-656) benchmark tests 3, 5, 6 and 7 through
 // the full Engine (test_chung_ooi.cpp has 1, 2 and 4). Set-ups and reference values:
-// /work/shared/research/physics-notes.md section 5.
+// ../shared/research/physics-notes.md section 5.
 //
 // Frame for the sphere-plane tests: the plane z = 0 is the bottom punch, the sphere
 // comes down (-z) and moves or slips in +x; the contact point is at -R z, so its
