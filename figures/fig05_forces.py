@@ -15,7 +15,6 @@ Snakemake script (rule fig05), or:
     /usr/bin/python3 figures/fig05_forces.py OUT.pdf RUN_OF_CASE1.h5
 """
 import sys
-from pathlib import Path
 
 import h5py
 import numpy as np
@@ -24,7 +23,7 @@ from matplotlib.collections import LineCollection
 from matplotlib.colors import Normalize
 
 import style  # noqa: I100 (sets the Agg backend before pyplot is imported anywhere)
-from runs import STAGE_POINTS, Run
+from runs import STAGE_POINTS, single_run_script
 
 import matplotlib.pyplot as plt  # noqa: E402,I100
 
@@ -150,28 +149,7 @@ def build_figure(run):
     return fig, pd.DataFrame(rows, columns=cols)
 
 
-def make(out_pdf, run, out_csv=None):
-    fig, table = build_figure(run)
-    pdf, png = style.save(fig, out_pdf)
-    csv = Path(out_csv) if out_csv else pdf.with_suffix(".csv")
-    table.to_csv(csv, index=False)
-    return pdf, png, csv
-
-
-def main(argv):
-    if len(argv) != 2:
-        sys.exit(__doc__)
-    for path in make(argv[0], Run(argv[1], case="1")):
-        print(path)
-
-
-def run_from_snakemake(sm):
-    with open(sm.log[0], "w") as log:
-        for path in make(sm.output.pdf, Run(sm.input.run, case=sm.params.case), sm.output.csv):
-            log.write(f"wrote {path}\n")
-
-
 if "snakemake" in globals():
-    run_from_snakemake(snakemake)  # noqa: F821 (injected by Snakemake's script directive)
+    single_run_script(build_figure, __doc__, sm=snakemake)  # noqa: F821 (injected by Snakemake)
 elif __name__ == "__main__":
-    main(sys.argv[1:])
+    single_run_script(build_figure, __doc__, argv=sys.argv[1:])

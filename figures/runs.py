@@ -65,3 +65,21 @@ class Run:
     @property
     def target_packing(self):
         return self.stage_settings("compact").get("target_packing")
+
+
+def single_run_script(build_figure, doc, sm=None, argv=None):
+    """Entry point of a figure drawn from one run of case 1: a Snakemake `script:` rule
+    (input.run, params.case, output.pdf/csv, log) or `SCRIPT OUT.pdf RUN.h5`."""
+    import style  # noqa: PLC0415 (figure scripts import style first; it picks the backend)
+
+    if sm is not None:
+        fig, table = build_figure(Run(sm.input.run, case=sm.params.case))
+        with open(sm.log[0], "w") as log:
+            for path in style.write(fig, table, sm.output.pdf, sm.output.csv):
+                log.write(f"wrote {path}\n")
+        return
+    if len(argv) != 2:
+        raise SystemExit(doc)
+    fig, table = build_figure(Run(argv[1], case="1"))
+    for path in style.write(fig, table, argv[0]):
+        print(path)

@@ -59,3 +59,11 @@ def save(fig, path):
     fig.savefig(png, dpi=PNG_DPI)
     plt.close(fig)
     return pdf, png
+
+
+def write(fig, table, out_pdf, out_csv=None):
+    """Save a figure (PDF + PNG) and the table it plots (CSV beside the PDF by default)."""
+    pdf, png = save(fig, out_pdf)
+    csv = Path(out_csv) if out_csv else pdf.with_suffix(".csv")
+    table.to_csv(csv, index=False)
+    return pdf, png, csv
