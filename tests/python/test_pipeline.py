@@ -54,6 +54,20 @@ def test_smoke_profile_end_to_end(dem, tmp_path):
     assert by_target["consolidation_pressure_pa"].is_monotonic_increasing
 
 
-@pytest.mark.skip(reason="not yet: a case row added with --config must yield new targets")
-def test_added_case_row_yields_new_targets():
-    pass
+def test_added_case_row_yields_new_targets(tmp_path):
+    """The README's worked example: a particle-wall friction case added as one table row
+    gives its own scene, run and table/figure jobs, and nothing else has to change."""
+    extra = tmp_path / "extra.yaml"
+    extra.write_text(yaml.safe_dump({
+        "cases": {4: {"target_packing": 0.702, "scene": {"contact": {"friction_wall": 0.3}}}},
+        "cases_in_all": [1, 2, 3, 4],
+    }))
+    base = snakemake("-n", "--config", f"results={tmp_path}/r", timeout=300)
+    assert base.returncode == 0, base.stdout + base.stderr
+    assert "case4" not in base.stdout
+    more = snakemake("-n", "--configfile", str(extra), "--config", f"results={tmp_path}/r",
+                     timeout=300)
+    assert more.returncode == 0, more.stdout + more.stderr
+    for target in ("case4/scene.yaml", "case4/run.h5"):
+        assert target in more.stdout, more.stdout
+    assert more.stdout.count("rule run_case") == base.stdout.count("rule run_case") + 1
