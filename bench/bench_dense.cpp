@@ -38,6 +38,9 @@ struct LeanHertzMindlin {
   }
   // The engine's interface for laws that act apart or carry moments: nothing here.
   static bool bridged(const History&) { return false; }
+  static dem::Real flat_radius(const History&, dem::Real r_star, dem::Real delta) {
+    return std::sqrt(r_star * std::max<dem::Real>(delta, 0));
+  }
   static dem::Vec3 limit_moments(const dem::Vec3& m, const dem::Vec3&, dem::Real, dem::Real) { return m; }
   static dem::PairForce eval_separated(const dem::ContactGeometry&, const Params&, History& h) {
     h = {};

@@ -90,6 +90,10 @@ struct ContactLaw {
     out.f = fc * g.n;  // attractive: i is pulled towards j
     return out;
   }
+  /// Radius of the flattened contact of a touching pair (the bond radius reading "contact").
+  static Real flat_radius(const History& h, Real r_star, Real delta) {
+    return Normal::flat_radius(h.n, r_star, delta);
+  }
   /// Only a bridge reaches beyond contact (widens the neighbour cutoff).
   static constexpr bool kReachesBeyondContact = Bridge::kEnabled;
 

@@ -42,6 +42,11 @@ struct NormalHertz {
     return {std::max(fe + fd, Real(0)), a, 0.4 * fe * g.delta};
   }
 
+  /// Radius of the flattened contact the pair leaves: the current contact radius.
+  static Real flat_radius(const History&, Real r_star, Real delta) {
+    return std::sqrt(r_star * std::max<Real>(delta, 0));
+  }
+
   /// Stiffest tangent dF/d(delta) = 2 E* a at a given overlap, for the critical step.
   static Real stiffness(Real e_star, Real r_star, Real delta) {
     return 2.0 * e_star * std::sqrt(r_star * delta);

@@ -68,6 +68,12 @@ struct NormalThorntonNing {
     return {f, a, 0.4 * f * e};
   }
 
+  /// Radius of the flattened contact left by the compaction: a_max = sqrt(R* delta_max),
+  /// the contact radius at the largest overlap (the plastic flat of the dent).
+  static Real flat_radius(const History& h, Real r_star, Real delta) {
+    return std::sqrt(r_star * std::max<Real>({h.delta_max, delta, Real(0)}));
+  }
+
   /// Stiffest tangent of the law at a given overlap: on unloading 2 E* a_max, with
   /// a_max = sqrt(R* delta) (no stiffer than Hertz at the same overlap).
   static Real stiffness(Real e_star, Real r_star, Real delta) {

@@ -40,6 +40,9 @@ struct Observables {
   long n_contacts = 0;       // particle-particle contacts (touching)
   long n_bridges = 0;        // particle-particle liquid bridges
   long n_wall_contacts = 0;
+  Real bond_energy = 0;      // intact parallel bonds [J]
+  long n_bonds = 0;          // intact bonds
+  long n_broken_tension = 0, n_broken_shear = 0;
 };
 
 struct System {

@@ -13,6 +13,7 @@
 #include <fmt/format.h>
 #include <omp.h>
 
+#include "bonds/parallel_bond.hpp"
 #include "contact/contact_law.hpp"
 #include "core/system.hpp"
 #include "geometry/contact_geometry.hpp"
@@ -27,8 +28,8 @@ struct ContactRecord {
 
 /// Wall time per kernel, accumulated over every step [s].
 struct KernelTimes {
-  double neighbor = 0, pairs = 0, gather_walls = 0, integrate = 0;
-  double total() const { return neighbor + pairs + gather_walls + integrate; }
+  double neighbor = 0, pairs = 0, gather_walls = 0, integrate = 0, bonds = 0;
+  double total() const { return neighbor + pairs + gather_walls + integrate + bonds; }
 };
 
 class EngineBase {
@@ -50,6 +51,13 @@ class EngineBase {
   virtual long list_builds() const = 0;
   virtual std::size_t list_pairs() const = 0;
   virtual const KernelTimes& times() const = 0;
+  /// Parallel bonds between every pair whose gap is at most spec.gap_tolerance (which must
+  /// be below the neighbour skin). Returns the pairs that were within the tolerance; the
+  /// bonds made are bonds()->size() (a pair with no contact radius under the reading
+  /// "contact" gets none).
+  virtual std::size_t create_bonds(System& s, const BondSpec& spec) = 0;
+  /// The run's bonds; null until create_bonds (no bond state otherwise).
+  virtual const BondSet* bonds() const = 0;
 };
 
 template <class Law>
@@ -61,7 +69,27 @@ class Engine final : public EngineBase {
   Engine(Params pp, Params pw, Real skin, Real reach)
       : pp_(pp), pw_(pw), verlet_(skin, Law::kReachesBeyondContact ? reach : 0.0) {}
 
-  bool integrates_rotation() const override { return Law::kTorque; }
+  bool integrates_rotation() const override { return Law::kTorque || bonds_; }
+  const BondSet* bonds() const override { return bonds_.get(); }
+
+  std::size_t create_bonds(System& s, const BondSpec& spec) override {
+    rebuild(s);  // a fresh list holds every pair with a gap below the skin
+    auto set = std::make_unique<BondSet>(spec);
+    const Particles& p = s.p;
+    const bool by_contact = spec.radius_reading == "contact";
+    std::size_t within = 0;
+    for (std::size_t k = 0; k < list_.size(); ++k) {
+      const Index a = list_.i[k], b = list_.j[k];
+      const Real gap = (p.x[b] - p.x[a]).norm() - list_.rsum[k];
+      if (gap > spec.gap_tolerance) continue;
+      ++within;
+      const Real rc = by_contact ? (active_[k] ? Law::flat_radius(hist_[k], list_.r_star[k], -gap) : 0)
+                                 : std::min(p.r[a], p.r[b]);
+      if (rc > 0) set->add(p, a, b, spec.lambda * rc);
+    }
+    bonds_ = std::move(set);
+    return within;
+  }
   std::string law_name() const override { return Law::name(); }
   long list_builds() const override { return verlet_.builds(); }
   std::size_t list_pairs() const override { return list_.size(); }
@@ -78,10 +106,12 @@ class Engine final : public EngineBase {
   }
 
   void step(System& s, Real dt) override {
+    // bonds carry moments: rotation is integrated with them even without a torque law
+    const bool rot = Law::kTorque || bonds_;
     if (s.local_damping > 0)
-      step_impl<true>(s, dt);
+      rot ? step_impl<true, true>(s, dt) : step_impl<true, Law::kTorque>(s, dt);
     else
-      step_impl<false>(s, dt);
+      rot ? step_impl<false, true>(s, dt) : step_impl<false, Law::kTorque>(s, dt);
   }
 
   std::vector<ContactRecord> contacts(const System& s) const override {
@@ -140,9 +170,15 @@ class Engine final : public EngineBase {
     o.elastic_energy = blocked_sum<Real>(np, [&](std::size_t k) { return obs_e_[k]; }) + wall_energy;
     o.kinetic_energy = blocked_sum<Real>(n, [&](std::size_t i) {
       Real e = 0.5 * p.v[i].squaredNorm() / p.inv_m[i];
-      if constexpr (Law::kTorque) e += 0.5 * p.w[i].squaredNorm() / p.inv_I[i];
+      if (Law::kTorque || bonds_) e += 0.5 * p.w[i].squaredNorm() / p.inv_I[i];
       return e;
     });
+    if (bonds_) {
+      o.bond_energy = bonds_->energy();
+      o.n_bonds = bonds_->intact();
+      o.n_broken_tension = bonds_->broken(BreakMode::Tension);
+      o.n_broken_shear = bonds_->broken(BreakMode::Shear);
+    }
     o.n_contacts = blocked_sum<long>(np, [&](std::size_t k) { return long(obs_ov_[k] > 0); });
     o.n_bridges = blocked_sum<long>(np, [&](std::size_t k) { return long(Law::bridged(hist_[k])); });
     o.n_wall_contacts = s.loads.n_top + s.loads.n_bottom + s.loads.n_die;
@@ -150,7 +186,7 @@ class Engine final : public EngineBase {
   }
 
  private:
-  template <bool kDamp>
+  template <bool kDamp, bool kRot>
   void step_impl(System& s, Real dt) {
     Particles& p = s.p;
     const std::size_t n = p.size();
@@ -161,7 +197,7 @@ class Engine final : public EngineBase {
     for (std::size_t i = 0; i < n; ++i) {
       p.v[i] += h * p.inv_m[i] * damped<kDamp>(p.f[i], p.v[i], alpha);
       p.x[i] += dt * p.v[i];
-      if constexpr (Law::kTorque) p.w[i] += h * p.inv_I[i] * damped<kDamp>(p.t[i], p.w[i], alpha);
+      if constexpr (kRot) p.w[i] += h * p.inv_I[i] * damped<kDamp>(p.t[i], p.w[i], alpha);
     }
     s.walls.top_z += s.walls.top_vz * dt;
     times_.integrate += omp_get_wtime() - t0;
@@ -171,7 +207,7 @@ class Engine final : public EngineBase {
 #pragma omp parallel for schedule(static) reduction(| : bad)
     for (std::size_t i = 0; i < n; ++i) {
       p.v[i] += h * p.inv_m[i] * damped<kDamp>(p.f[i], p.v[i], alpha);
-      if constexpr (Law::kTorque) p.w[i] += h * p.inv_I[i] * damped<kDamp>(p.t[i], p.w[i], alpha);
+      if constexpr (kRot) p.w[i] += h * p.inv_I[i] * damped<kDamp>(p.t[i], p.w[i], alpha);
       bad |= !(p.v[i].squaredNorm() * dt * dt < 0.04 * p.r[i] * p.r[i]);  // also catches NaN
     }
     s.time += dt;
@@ -234,6 +270,7 @@ class Engine final : public EngineBase {
     std::sort(old.begin(), old.end());
     std::vector<History> old_hist = std::move(hist_);
     const std::vector<Index> order = verlet_.build(p, list_);
+    if (bonds_) bonds_->remap(order);
     for (int w = 0; w < Walls::kCount; ++w) {
       permute(wall_hist_[w], order);
       permute(wall_active_[w], order);
@@ -299,7 +336,15 @@ class Engine final : public EngineBase {
     gather(s);
     wall_pass(s, dt);
     if constexpr (Law::kMoments) apply_moments(s, dt);
-    times_.gather_walls += omp_get_wtime() - t0;
+    t1 = omp_get_wtime();
+    times_.gather_walls += t1 - t0;
+    if (bonds_) {
+      if constexpr (!Law::kTorque) {
+        for (auto& t : s.p.t) t.setZero();
+      }
+      bonds_->apply(s.p, dt, s.time + dt, s.step + 1, s.walls.top_z);
+      times_.bonds += omp_get_wtime() - t1;
+    }
   }
 
   void pair_pass(System& s, Real dt) {
@@ -489,6 +534,7 @@ class Engine final : public EngineBase {
   std::vector<std::uint8_t> wall_touch_[Walls::kCount];  // per candidate: surfaces touch
   std::vector<Real> wall_fn_[Walls::kCount], wall_ft_[Walls::kCount], wall_ov_[Walls::kCount],
       wall_e_[Walls::kCount];
+  std::unique_ptr<BondSet> bonds_;  // only in runs with bonds
 };
 
 }  // namespace dem

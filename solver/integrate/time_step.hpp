@@ -10,7 +10,8 @@ namespace dem {
 struct CriticalStep {
   Real rayleigh = 0;  // pi R_min sqrt(rho s / G) / (0.1631 nu + 0.8766) [s]
   Real contact = 0;   // min sqrt(m*/k_n) and, with friction, sqrt(m_t/k_t), at max_overlap_ratio [s]
-  Real dt_crit = 0;   // the smaller of the two [s]
+  Real bond = 0;      // sqrt(m/k) of the stiffest parallel-bond mode; 0 = no bonds [s]
+  Real dt_crit = 0;   // the smallest of them [s]
   std::string limiting;  // which one limits, in words
 };
 

@@ -32,6 +32,18 @@ struct SnapshotRecord {
   std::vector<Vec3> x, v, w, f;
   std::vector<Real> r;
   std::vector<ContactRecord> contacts;
+  bool has_bonds = false;
+  std::vector<BondRecord> bonds;  // intact bonds
+  std::vector<std::int64_t> broken;  // per particle (id order): its broken bonds
+};
+
+/// Parallel bonds of a run: how they were made and every break.
+struct BondLog {
+  bool present = false;
+  std::map<std::string, double> num_attrs;
+  std::map<std::string, std::string> str_attrs;
+  std::vector<BondBreak> breaks;
+  std::vector<Real> strain;  // axial strain of the unconfined compression at each break
 };
 
 struct RunRecord {
@@ -39,6 +51,7 @@ struct RunRecord {
   std::map<std::string, double> num_attrs;       // wall_time_s, threads, seed ...
   std::vector<StageRecord> stages;
   std::vector<SnapshotRecord> snapshots;
+  BondLog bonds;
 };
 
 /// Writes `path` through a temporary file in the same directory, renamed only

@@ -61,6 +61,67 @@ void write_contents(const RunRecord& run, hid_t file) {
     h5::write(c.id(), "overlap", ov);
   }
   h5::attr(snaps.id(), "order", labels);
+
+  if (!run.bonds.present) return;
+  h5::Handle bg = h5::create_group(file, "bonds");
+  for (const auto& [k, v] : run.bonds.num_attrs) h5::attr(bg.id(), k, v);
+  for (const auto& [k, v] : run.bonds.str_attrs) h5::attr(bg.id(), k, v);
+  {
+    h5::Handle br = h5::create_group(bg.id(), "breaks");
+    h5::attr(br.id(), "mode_codes", "1 = tension, 2 = shear");
+    h5::attr(br.id(), "angle_definition", "angle between the bond axis and the vertical [deg], 0-90");
+    std::vector<double> t, step, strain, ang, sig, tau, top;
+    std::vector<std::int64_t> bi, bj, mode;
+    for (std::size_t k = 0; k < run.bonds.breaks.size(); ++k) {
+      const BondBreak& b = run.bonds.breaks[k];
+      t.push_back(b.time);
+      step.push_back(double(b.step));
+      strain.push_back(run.bonds.strain[k]);
+      bi.push_back(b.i);
+      bj.push_back(b.j);
+      mode.push_back(static_cast<std::int64_t>(b.mode));
+      ang.push_back(b.angle_deg);
+      sig.push_back(b.sigma);
+      tau.push_back(b.tau);
+      top.push_back(b.top_z);
+    }
+    h5::write(br.id(), "time", t);
+    h5::write(br.id(), "step", step);
+    h5::write(br.id(), "strain", strain);
+    h5::write(br.id(), "i", bi);
+    h5::write(br.id(), "j", bj);
+    h5::write(br.id(), "mode", mode);
+    h5::write(br.id(), "angle_deg", ang);
+    h5::write(br.id(), "sigma", sig);
+    h5::write(br.id(), "tau", tau);
+    h5::write(br.id(), "top_z", top);
+  }
+  for (const auto& sn : run.snapshots) {
+    if (!sn.has_bonds) continue;
+    h5::Handle g = h5::create_group(bg.id(), sn.label);
+    std::vector<std::int64_t> bi, bj;
+    std::vector<double> rad, fn, fs, mt, mb;
+    for (const auto& b : sn.bonds) {
+      bi.push_back(b.i);
+      bj.push_back(b.j);
+      rad.push_back(b.radius);
+      fn.push_back(b.fn);
+      fs.push_back(b.fs);
+      mt.push_back(b.mt);
+      mb.push_back(b.mb);
+    }
+    h5::attr(g.id(), "fields", "intact bonds: particle ids i, j; radius R_b [m]; normal force fn "
+                               "(compression +) [N]; |shear force| fs [N]; |twist| mt, |bending| mb [N m]");
+    h5::write(g.id(), "i", bi);
+    h5::write(g.id(), "j", bj);
+    h5::write(g.id(), "radius", rad);
+    h5::write(g.id(), "fn", fn);
+    h5::write(g.id(), "fs", fs);
+    h5::write(g.id(), "mt", mt);
+    h5::write(g.id(), "mb", mb);
+    h5::Handle sg(H5Gopen2(snaps.id(), sn.label.c_str(), H5P_DEFAULT), H5Gclose);
+    h5::write(sg.id(), "broken_bonds", sn.broken);
+  }
 }
 
 }  // namespace

@@ -339,6 +339,22 @@ Scene parse_scene(const std::string& text, const std::string& source) {
                                    show(it->first)));
   cap.finish();
 
+  Section bs(root["bonds"], "bonds", "bonds", errs);
+  sc.bonds = bs.string("model") == "parallel";
+  sc.bond.lambda = bs.number("radius_multiplier");
+  sc.bond.radius_reading = bs.string("radius_reading");
+  sc.bond.youngs = bs.number("youngs_modulus");
+  sc.bond.stiffness_ratio = bs.number("stiffness_ratio");
+  sc.bond.strength = bs.number("strength");
+  sc.bond.gap_tolerance = bs.number("gap_tolerance");
+  if (!sc.bonds && root["bonds"] && root["bonds"].IsMap())
+    for (auto it = root["bonds"].begin(); it != root["bonds"].end(); ++it)
+      if (!it->first.IsScalar() || it->first.Scalar() != "model")
+        errs.push_back(fmt::format("bonds.{} is given but bonds.model = off does not use it; set "
+                                   "model: parallel or remove it",
+                                   show(it->first)));
+  bs.finish();
+
   Section ts(root["time_step"], "time_step", "time_step", errs);
   sc.max_overlap_ratio = ts.number("max_overlap_ratio");
   sc.unsafe_override = ts.boolean("unsafe_override");
@@ -361,6 +377,11 @@ Scene parse_scene(const std::string& text, const std::string& source) {
   Section nb(root["neighbor"], "neighbor", "neighbor", errs);
   sc.skin = nb.has("skin") ? nb.number("skin") : 0.25 * sc.d_min;
   nb.finish();
+  if (sc.bonds && sc.skin > 0 && sc.bond.gap_tolerance >= sc.skin)
+    errs.push_back(fmt::format("bonds.gap_tolerance = {:g} m must be below the neighbour skin "
+                               "neighbor.skin = {:g} m (the list must hold every pair to bond); "
+                               "lower it or raise the skin",
+                               sc.bond.gap_tolerance, sc.skin));
 
   Section out(root["output"], "output", "output", errs);
   sc.output_every = out.integer("every");
@@ -370,7 +391,7 @@ Scene parse_scene(const std::string& text, const std::string& source) {
   YAML::Node st = root["stages"];
   if (!st || !st.IsSequence() || st.size() == 0) {
     errs.push_back("'stages' must be a non-empty list of stages, each with a 'type' "
-                   "(fill, compact, unload, hold)");
+                   "(fill, compact, unload, hold, relax, bond, compress)");
   } else {
     for (std::size_t k = 0; k < st.size(); ++k) {
       const std::string path = fmt::format("stages[{}]", k);
@@ -408,6 +429,26 @@ Scene parse_scene(const std::string& text, const std::string& source) {
       } else if (s.type == "hold") {
         s.steps = body.integer("steps");
         s.mass_scaling = sc.stages.empty() ? 1.0 : sc.stages.back().mass_scaling;
+      } else if (s.type == "relax") {
+        s.steps = body.integer("steps");
+        s.remove_die = body.boolean("remove_die");
+        s.local_damping = body.number("local_damping");
+        s.mass_scaling = body.number("mass_scaling");
+      } else if (s.type == "bond") {
+        s.mass_scaling = sc.stages.empty() ? 1.0 : sc.stages.back().mass_scaling;
+        if (!sc.bonds)
+          errs.push_back(fmt::format("{}: a bond stage needs bonds.model = parallel (the bonds' "
+                                     "parameters)", path));
+      } else if (s.type == "compress") {
+        s.velocity = body.number("velocity");
+        s.final_strain = body.number("final_strain");
+        s.mass_scaling = body.number("mass_scaling");
+        s.snapshot_strains = body.numbers("snapshot_strains");
+        s.max_steps = body.integer("max_steps");
+        for (Real q : s.snapshot_strains)
+          if (q >= s.final_strain)
+            errs.push_back(fmt::format("{}.snapshot_strains: {:g} is not below final_strain = {:g}, "
+                                       "so it would never be reached", path, q, s.final_strain));
       }
       if (find_spec("stage", "type")->choices.end() !=
           std::find(find_spec("stage", "type")->choices.begin(),
@@ -429,13 +470,21 @@ Scene parse_scene(const std::string& text, const std::string& source) {
           std::none_of(sc.stages.begin(), sc.stages.begin() + k,
                        [](const StageSpec& s) { return s.type == "compact"; }))
         errs.push_back(fmt::format("stages[{}]: an unload stage needs a compact stage before it", k));
+      if (sc.stages[k].type == "bond" &&
+          std::any_of(sc.stages.begin(), sc.stages.begin() + k,
+                      [](const StageSpec& s) { return s.type == "bond"; }))
+        errs.push_back(fmt::format("stages[{}]: bonds are made once; remove the second bond stage", k));
     }
+    if (sc.bonds && std::none_of(sc.stages.begin(), sc.stages.end(),
+                                 [](const StageSpec& s) { return s.type == "bond"; }))
+      errs.push_back("bonds.model = parallel but no stage of type 'bond' makes them; add one "
+                     "(after relax) or set bonds.model: off");
     if (!from_file && sc.stages.front().type != "fill")
       errs.push_back("stages[0]: without particles.from_file the first stage must be 'fill' "
                      "(it creates the particles)");
   }
-  top.finish({"particles", "die", "walls", "contact", "capillary", "time_step", "neighbor",
-              "output", "stages"});
+  top.finish({"particles", "die", "walls", "contact", "capillary", "bonds", "time_step",
+              "neighbor", "output", "stages"});
 
   if (!errs.empty()) {
     std::string msg = fmt::format("{}: {} problem{} in the scene:", source, errs.size(),

@@ -3,12 +3,13 @@
 #include <string>
 #include <vector>
 
+#include "bonds/parallel_bond.hpp"
 #include "core/system.hpp"
 
 namespace dem {
 
 struct StageSpec {
-  std::string type;  // fill | compact | unload | hold
+  std::string type;  // fill | compact | unload | hold | relax | bond | compress
   std::string name;
   // fill
   Real packing = 0.3, gravity_scale = 1, local_damping = 0.7, ke_ratio = 1e-4, max_time = 1;
@@ -19,8 +20,13 @@ struct StageSpec {
   Real target_pressure = 0;  // 0 = not set
   std::vector<Real> snapshot_packings;
   long max_steps = 0;
-  // hold
+  // hold, relax
   long steps = 0;
+  // relax (also local_damping, mass_scaling)
+  bool remove_die = true;
+  // compress (also velocity, mass_scaling, max_steps)
+  Real final_strain = 0.08;
+  std::vector<Real> snapshot_strains;
 };
 
 struct Scene {
@@ -44,6 +50,8 @@ struct Scene {
   std::string capillary = "off";
   Real surface_tension = 0.073, contact_angle = 0, liquid_content = 0.05, s_min = 0;
   bool exact_wall_bridge = false;
+  bool bonds = false;  // bonds.model = parallel
+  BondSpec bond;
   Real dt_fraction = 0.2, max_overlap_ratio = 0.05;
   bool unsafe_override = false;  // accept a step above the stable limit (stability studies)
   Real skin = 0;

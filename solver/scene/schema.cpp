@@ -116,6 +116,27 @@ std::vector<KeySpec> build() {
   v.push_back(choice("capillary", "wall_form", "paper", {"paper", "exact"},
                      "Particle-wall bridge: the paper's small-gap form or the exact "
                      "sphere-plate form."));
+  // parallel bonds
+  v.push_back(choice("bonds", "model", "off", {"off", "parallel"},
+                     "Potyondy-Cundall parallel bonds, made by a `bond` stage between touching "
+                     "particles; no bond state exists when off."));
+  v.push_back(num("bonds", "radius_multiplier", "-", "0.68", 0, 10, true, false,
+                  "lambda: bond radius R_b = lambda R_c."));
+  v.push_back(choice("bonds", "radius_reading", "contact", {"contact", "min_radius"},
+                     "R_c: the radius of the flattened contact left by the compaction, "
+                     "sqrt(R* delta_max) (a pair needs a contact to be bonded), or min(R_i, R_j) "
+                     "(Potyondy & Cundall)."));
+  v.push_back(num("bonds", "youngs_modulus", "Pa", "200e6", 0, 1e13, true, false,
+                  "Y_b: bond normal stiffness per unit area k_n = Y_b / L_0, L_0 the centre "
+                  "distance when the bond forms."));
+  v.push_back(num("bonds", "stiffness_ratio", "-", "1.0", 0, 1e3, true, false,
+                  "psi = k_n / k_t."));
+  v.push_back(num("bonds", "strength", "Pa", "15e6", 0, 1e12, true, false,
+                  "sigma_b: tensile and shear strength; tension breaks at -F_n/A + |M_b| R_b/I "
+                  ">= sigma_b, shear at |F_s|/A + |M_t| R_b/J >= sigma_b."));
+  v.push_back(num("bonds", "gap_tolerance", "m", "0", 0, kInf, false, false,
+                  "Pairs with a surface gap <= this are bonded (0 = touching only); must be "
+                  "below the neighbour skin."));
   // time step
   v.push_back(num("time_step", "fraction", "-", "0.2", 0, 1, true, false,
                   "Time step as a fraction of the critical step min(Rayleigh step of the "
@@ -144,7 +165,8 @@ std::vector<KeySpec> build() {
     v.push_back(s);
   }
   // stages
-  v.push_back(choice("stage", "type", "", {"fill", "compact", "unload", "hold"},
+  v.push_back(choice("stage", "type", "",
+                     {"fill", "compact", "unload", "hold", "relax", "bond", "compress"},
                      "Stage kind; stages run in the listed order."));
   v.push_back(optional(KeySpec{"stage", "name", KeyType::String, "-", "", 0, 0, false, false, {},
                                "Group name in the output; default: the type."}));
@@ -182,6 +204,36 @@ std::vector<KeySpec> build() {
   }
   v.push_back(integer("stage.hold", "steps", "", 1, 1e12,
                       "Walls held still for this many steps."));
+  v.push_back(integer("stage.relax", "steps", "", 1, 1e12,
+                      "Length of the relaxation with the walls still [steps]."));
+  {
+    KeySpec s{"stage.relax", "remove_die", KeyType::Bool, "-", "true"};
+    s.doc = "Remove the die wall at the start of the relaxation (for good).";
+    v.push_back(s);
+  }
+  v.push_back(num("stage.relax", "local_damping", "-", "0", 0, 1, false, true,
+                  "Cundall local damping factor during the relaxation (0 = none)."));
+  v.push_back(num("stage.relax", "mass_scaling", "-", "1", 1, 1e16, false, false,
+                  "Inertia factor s during the relaxation (1 = real inertia)."));
+  v.push_back(num("stage.compress", "velocity", "m/s", "", 0, kInf, true, false,
+                  "Unconfined compression: upper-punch speed, down. The punch first moves onto "
+                  "the compact's top; strain = punch displacement / that height, stress = punch "
+                  "force / (pi D^2/4)."));
+  v.push_back(num("stage.compress", "final_strain", "-", "0.08", 0, 0.9, true, false,
+                  "Stop at this axial strain."));
+  v.push_back(num("stage.compress", "mass_scaling", "-", "1", 1, 1e16, false, false,
+                  "Inertia factor s (the paper: none, 1)."));
+  {
+    KeySpec s{"stage.compress", "snapshot_strains", KeyType::NumberList, "-", "[]"};
+    s.lo = 0;
+    s.hi = 0.9;
+    s.lo_open = s.hi_open = true;
+    s.doc = "Axial strains at which a snapshot (particles, contacts, bonds) is written "
+            "(the paper: 0.011, 0.0251, 0.0456, 0.0613).";
+    v.push_back(s);
+  }
+  v.push_back(integer("stage.compress", "max_steps", "0", 0, 1e12,
+                      "Safety limit on steps; 0 = none."));
   return v;
 }
 }  // namespace

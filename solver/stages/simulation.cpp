@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <numeric>
 #include <sstream>
 #include <unordered_map>
@@ -81,8 +82,20 @@ Real Simulation::packing() const {
 }
 
 CriticalStep Simulation::critical(Real s) const {
-  return critical_step(scene_.particle, 0.5 * scene_.d_min, 0.5 * scene_.d_max, s, pp_, pw_,
-                       scene_.max_overlap_ratio, scene_.tangential != "off");
+  CriticalStep c = critical_step(scene_.particle, 0.5 * scene_.d_min, 0.5 * scene_.d_max, s, pp_,
+                                 pw_, scene_.max_overlap_ratio, scene_.tangential != "off");
+  if (const BondSet* b = engine_->bonds()) {
+    // the bonds' own modes, with the masses of the current stage (scaled by s)
+    Particles q = sys_.p;
+    q.set_mass(scene_.particle.density, s);
+    const BondStep bs = b->critical_step(q);
+    c.bond = bs.dt;
+    if (bs.dt > 0 && bs.dt < c.dt_crit) {
+      c.dt_crit = bs.dt;
+      c.limiting = "sqrt(m/k) of the stiffest bond mode (" + bs.mode + ")";
+    }
+  }
+  return c;
 }
 
 Real Simulation::dt_for(Real s) const { return scene_.dt_fraction * critical(s).dt_crit; }
@@ -188,6 +201,20 @@ Real Simulation::generate(Real packing_target) {
   return height;
 }
 
+std::vector<std::string> Simulation::columns() const {
+  std::vector<std::string> c = kColumns;
+  if (scene_.bonds)
+    for (const char* k : {"bond_energy", "n_bonds", "n_broken_tension", "n_broken_shear"})
+      c.push_back(k);
+  if (h0_ > 0)
+    for (const char* k : {"strain", "stress"}) c.push_back(k);
+  return c;
+}
+
+Real Simulation::strain() const {
+  return h0_ > 0 ? (h0_ - (sys_.walls.top_z - sys_.walls.bottom_z)) / h0_ : std::nan("");
+}
+
 void Simulation::sample(StageRecord& r, const Observables& o) {
   const Walls& w = sys_.walls;
   const WallLoads& l = sys_.loads;
@@ -200,9 +227,21 @@ void Simulation::sample(StageRecord& r, const Observables& o) {
                                   : std::nan("");
   const Real ratio = o.elastic_energy > 0 ? o.kinetic_energy / o.elastic_energy : std::nan("");
   const Real coord = sys_.p.size() ? 2.0 * o.n_contacts / sys_.p.size() : 0;
-  r.ts.push({sys_.time, double(sys_.step), w.top_z, w.bottom_z, l.top, l.bottom, l.die_radial,
-             l.die_axial, p_top, packing(), o.kinetic_energy, o.elastic_energy,
-             double(o.n_contacts), double(o.n_wall_contacts), coord, inertial, ratio});
+  std::vector<double> row = {sys_.time, double(sys_.step), w.top_z, w.bottom_z, l.top,
+                             l.bottom, l.die_radial, l.die_axial, p_top, packing(),
+                             o.kinetic_energy, o.elastic_energy, double(o.n_contacts),
+                             double(o.n_wall_contacts), coord, inertial, ratio};
+  if (scene_.bonds) {
+    row.push_back(o.bond_energy);
+    row.push_back(double(o.n_bonds));
+    row.push_back(double(o.n_broken_tension));
+    row.push_back(double(o.n_broken_shear));
+  }
+  if (h0_ > 0) {
+    row.push_back(strain());
+    row.push_back(l.top / area0_);
+  }
+  r.ts.push(row);
 }
 
 void Simulation::snapshot(const std::string& label, const std::string& stage, RunRecord& rec) {
@@ -224,6 +263,16 @@ void Simulation::snapshot(const std::string& label, const std::string& stage, Ru
     s.w.push_back(p.w[k]);
     s.f.push_back(p.f[k]);
     s.r.push_back(p.r[k]);
+  }
+  if (const BondSet* b = engine_->bonds()) {
+    s.has_bonds = true;
+    s.bonds = b->records(p);
+    std::sort(s.bonds.begin(), s.bonds.end(), [](const BondRecord& a, const BondRecord& c) {
+      return a.i != c.i ? a.i < c.i : a.j < c.j;
+    });
+    const std::vector<int> per = b->broken_per_particle(p.size());
+    for (Index k : by_id) s.broken.push_back(per[k]);
+    s.attrs["strain"] = strain();
   }
   s.contacts = engine_->contacts(sys_);
   std::sort(s.contacts.begin(), s.contacts.end(), [](const ContactRecord& a, const ContactRecord& b) {
@@ -253,10 +302,10 @@ void Simulation::run_stage(const StageSpec& st, RunRecord& rec) {
   StageRecord r;
   r.name = st.name;
   r.type = st.type;
-  r.ts = Series(kColumns);
   stage_wall_start_ = now_s();
   stage_step0_ = sys_.step;
   Walls& w = sys_.walls;
+  const std::size_t breaks0 = engine_->bonds() ? engine_->bonds()->breaks().size() : 0;
 
   Real s = st.type == "fill" ? 1.0 : (st.type == "hold" ? sys_.mass_scaling : st.mass_scaling);
   if (s != sys_.mass_scaling) {
@@ -271,27 +320,88 @@ void Simulation::run_stage(const StageSpec& st, RunRecord& rec) {
   sys_.mass_scaling = s;
   sys_.p.set_mass(scene_.particle.density, s);
   engine_->masses_changed(sys_);
-  sys_.local_damping = st.type == "fill" ? st.local_damping : 0.0;
+  sys_.local_damping =
+      (st.type == "fill" || st.type == "relax") ? st.local_damping : 0.0;
   sys_.gravity = Vec3(0, 0, -scene_.gravity * (st.type == "fill" ? st.gravity_scale : 1.0));
-  const CriticalStep cs = critical(s);
-  const Real dt = scene_.dt_fraction * cs.dt_crit;
+  if (st.type == "relax" && st.remove_die) w.active[Walls::kDie] = false;
   w.top_vz = 0;
-  if (st.type == "compact" || st.type == "unload") {
-    if (st.type == "compact" && rec.stages.size() && rec.stages.back().type == "fill") {
-      Real top = w.bottom_z;  // lower the lid onto the settled bed, touching nothing
+
+  if (st.type == "bond") {
+    // no steps: bonds between the pairs that touch now
+    const std::size_t within = engine_->create_bonds(sys_, scene_.bond);
+    const BondSet& b = *engine_->bonds();
+    Real rsum = 0, rmin = b.size() ? b.radius(0) : 0, rmax = 0, lsum = 0;
+    for (std::size_t k = 0; k < b.size(); ++k) {
+      rsum += b.radius(k);
+      rmin = std::min(rmin, b.radius(k));
+      rmax = std::max(rmax, b.radius(k));
+      lsum += b.length0(k);
+    }
+    const Real nb = std::max<Real>(1, Real(b.size()));
+    rec.bonds.present = true;
+    rec.bonds.num_attrs = {{"created", double(b.size())},
+                           {"pairs_within_tolerance", double(within)},
+                           {"created_time", sys_.time},
+                           {"created_step", double(sys_.step)},
+                           {"radius_multiplier", scene_.bond.lambda},
+                           {"youngs_modulus", scene_.bond.youngs},
+                           {"stiffness_ratio", scene_.bond.stiffness_ratio},
+                           {"strength", scene_.bond.strength},
+                           {"gap_tolerance", scene_.bond.gap_tolerance},
+                           {"radius_mean", rsum / nb},
+                           {"radius_min", rmin},
+                           {"radius_max", rmax},
+                           {"length_mean", lsum / nb},
+                           {"bonds_per_particle", 2.0 * b.size() / std::max<std::size_t>(1, sys_.p.size())}};
+    rec.bonds.str_attrs = {
+        {"radius_reading", scene_.bond.radius_reading},
+        {"radius_definition",
+         scene_.bond.radius_reading == "contact"
+             ? "R_b = lambda sqrt(R* delta_max): the flattened contact left by the compaction"
+             : "R_b = lambda min(R_i, R_j)"},
+        {"failure", "tension: -F_n/A + |M_b| R_b/I >= sigma_b; shear: |F_s|/A + |M_t| R_b/J >= "
+                    "sigma_b; both in one step: the larger names the mode"}};
+    r.ts = Series(columns());
+    sample(r, engine_->observe(sys_));
+    snapshot(st.name + "_end", st.name, rec);
+    r.num_attrs = {{"bonds_created", double(b.size())},
+                   {"pairs_within_tolerance", double(within)},
+                   {"mass_scaling", s},
+                   {"steps", 0.0},
+                   {"wall_time_s", now_s() - stage_wall_start_}};
+    r.str_attrs = {{"stop_reason", "bonded"}, {"radius_reading", scene_.bond.radius_reading}};
+    rec.stages.push_back(std::move(r));
+    return;
+  }
+
+  if (st.type == "compact" || st.type == "unload" || st.type == "compress") {
+    const bool onto_bed = (st.type == "compact" && rec.stages.size() && rec.stages.back().type == "fill") ||
+                          st.type == "compress";
+    if (onto_bed) {
+      Real top = w.bottom_z;  // the punch onto the bed's top, touching nothing
       for (std::size_t k = 0; k < sys_.p.size(); ++k)
         top = std::max(top, sys_.p.x[k].z() + sys_.p.r[k]);
       w.top_z = top;
     }
-    w.top_vz = st.type == "compact" ? -st.velocity : st.velocity;
+    w.top_vz = st.type == "unload" ? st.velocity : -st.velocity;
   }
+  if (st.type == "compress") {
+    h0_ = w.top_z - w.bottom_z;
+    area0_ = die_area();
+    // the punch now rests on the highest particle: the loads of the previous position are stale
+    sys_.loads.top = 0;
+    sys_.loads.n_top = 0;
+  }
+  r.ts = Series(columns());
+  const CriticalStep cs = critical(s);
+  const Real dt = scene_.dt_fraction * cs.dt_crit;
   if (!primed_) {
     engine_->prime(sys_, dt);
     primed_ = true;
   }
   sample(r, engine_->observe(sys_));
 
-  std::vector<Real> pending = st.snapshot_packings;
+  std::vector<Real> pending = st.type == "compress" ? st.snapshot_strains : st.snapshot_packings;
   std::sort(pending.begin(), pending.end());
   std::string stop = "steps";
   const long every = scene_.output_every;
@@ -302,6 +412,7 @@ void Simulation::run_stage(const StageSpec& st, RunRecord& rec) {
   const Real t0 = sys_.time;
   const long steps0 = sys_.step;
   bool settled = false;
+  Real peak_stress = -std::numeric_limits<Real>::infinity(), peak_strain = std::nan("");
 
   for (;;) {
     engine_->step(sys_, dt);
@@ -340,6 +451,22 @@ void Simulation::run_stage(const StageSpec& st, RunRecord& rec) {
       }
       const Real frac = st.target_packing > 0 ? phi / st.target_packing : 0;
       progress(st, frac, false);
+    } else if (st.type == "compress") {
+      const Real e = strain();
+      const Real sigma = sys_.loads.top / area0_;
+      if (sigma > peak_stress) {
+        peak_stress = sigma;
+        peak_strain = e;
+      }
+      while (!pending.empty() && e >= pending.front()) {
+        snapshot(fmt::format("{}_strain_{:.4f}", st.name, pending.front()), st.name, rec);
+        pending.erase(pending.begin());
+      }
+      if (e >= st.final_strain) {
+        done = true;
+        stop = "final_strain";
+      }
+      progress(st, e / st.final_strain, false);
     } else if (st.type == "unload") {
       // The punch has left the compact when it no longer pushes on it. With liquid
       // bridges a few particles may stay stuck to the punch face, so "no particle
@@ -352,7 +479,7 @@ void Simulation::run_stage(const StageSpec& st, RunRecord& rec) {
         stop = "punch_force_zero";
       }
       progress(st, 0, false);
-    } else if (st.type == "hold") {
+    } else if (st.type == "hold" || st.type == "relax") {
       if (ks >= st.steps) {
         done = true;
         stop = "steps";
@@ -381,13 +508,44 @@ void Simulation::run_stage(const StageSpec& st, RunRecord& rec) {
                  {"particle_steps_per_s", wall > 0 ? sys_.p.size() * double(sys_.step - steps0) / wall : 0},
                  {"list_builds", double(engine_->list_builds())},
                  {"punch_velocity", st.velocity}};
+  if (cs.bond > 0) r.num_attrs["dt_bond"] = cs.bond;
   if (st.type == "fill") {
     r.num_attrs["settled"] = settled ? 1 : 0;
     r.num_attrs["local_damping"] = st.local_damping;
     r.num_attrs["gravity_scale"] = st.gravity_scale;
     r.num_attrs["ke_threshold_J"] = ke_ref;
   }
-  r.str_attrs = {{"stop_reason", stop}, {"dt_limit", cs.limiting}};
+  if (st.type == "relax") {
+    r.num_attrs["local_damping"] = st.local_damping;
+    r.num_attrs["relax_steps"] = double(st.steps);
+    r.num_attrs["relax_time_s"] = sys_.time - t0;
+    r.num_attrs["die_removed"] = st.remove_die ? 1 : 0;
+  }
+  if (st.type == "compress") {
+    r.num_attrs["initial_height"] = h0_;
+    r.num_attrs["cross_section"] = area0_;
+    r.num_attrs["final_strain"] = st.final_strain;
+    r.num_attrs["strength"] = peak_stress;
+    r.num_attrs["strain_at_peak"] = peak_strain;
+    r.num_attrs["strain_rate"] = st.velocity / h0_;
+    r.str_attrs["stress_definition"] = "punch force / (pi D^2/4), D the die diameter";
+    r.str_attrs["strain_definition"] = "punch displacement / compact height at the start";
+  }
+  if (const BondSet* b = engine_->bonds()) {
+    r.num_attrs["bonds_intact"] = double(b->intact());
+    r.num_attrs["bonds_broken_tension"] = double(b->broken(BreakMode::Tension));
+    r.num_attrs["bonds_broken_shear"] = double(b->broken(BreakMode::Shear));
+    // strain of each break in this stage, against this stage's compact height
+    const auto& br = b->breaks();
+    for (std::size_t k = breaks0; k < br.size(); ++k) {
+      rec.bonds.breaks.push_back(br[k]);
+      rec.bonds.strain.push_back(st.type == "compress" || h0_ > 0
+                                     ? (h0_ - (br[k].top_z - w.bottom_z)) / h0_
+                                     : std::nan(""));
+    }
+  }
+  r.str_attrs["stop_reason"] = stop;
+  r.str_attrs["dt_limit"] = cs.limiting;
   rec.stages.push_back(std::move(r));
 }
 
@@ -414,6 +572,7 @@ RunRecord Simulation::run() {
                    {"packing_definition",
                     "sum of sphere volumes / (pi D^2/4 x punch gap); overlaps not subtracted"}};
   rec.str_attrs["capillary"] = scene_.capillary;
+  if (scene_.bonds) rec.str_attrs["bonds"] = "parallel, radius reading " + scene_.bond.radius_reading;
   rec.str_attrs["rolling"] = scene_.rolling;
   rec.num_attrs = {{"threads", double(opt_.threads)},
                    {"neighbor_skin", scene_.skin},

@@ -42,6 +42,8 @@ class Simulation {
  private:
   void run_stage(const StageSpec& st, RunRecord& rec);
   void sample(StageRecord& r, const Observables& o);
+  std::vector<std::string> columns() const;
+  Real strain() const;
   void snapshot(const std::string& label, const std::string& stage, RunRecord& rec);
   Real packing() const;
   Real die_area() const;
@@ -58,6 +60,8 @@ class Simulation {
   bool primed_ = false;
   double wall_start_ = 0, last_progress_ = 0, stage_wall_start_ = 0;
   long stage_step0_ = 0;
+  // unconfined compression: compact height and cross-section when it starts (0 = none yet)
+  Real h0_ = 0, area0_ = 0;
 };
 
 }  // namespace dem

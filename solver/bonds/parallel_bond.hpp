@@ -1,0 +1,122 @@
+#pragma once
+// Potyondy & Cundall (2004) parallel bonds, acting in parallel with the contact laws.
+//
+// Each bond is a cylinder of radius R_b between the centres of two particles. It carries,
+// updated incrementally from zero, a normal force F_n (compression positive), a shear
+// force F_s, a twisting moment M_t (along n) and a bending moment M_b (perpendicular to n):
+//     dF_n = k_n A (v_rel . n) dt         dF_s = -k_t A v_s dt
+//     dM_t = -k_t J (w_rel . n) n dt      dM_b = -k_n I w_t dt
+// with v_rel = v_i - v_j + (w_i + w_j) x (L n / 2) the velocity of i relative to j at the
+// bond centre, v_s its part perpendicular to n, w_rel = w_i - w_j, w_t its part
+// perpendicular to n, and n the unit vector from i to j. F_s and M_b are carried with the
+// bond's plane each step: turned with n (projected and rescaled) and spun about n by the
+// pair's mean spin. k_n = Y_b / L_0 (L_0 = centre distance at creation), k_t = k_n / psi,
+// A = pi R_b^2, I = pi R_b^4 / 4, J = pi R_b^4 / 2.
+// On i: force -F_n n + F_s, moment M_t + M_b + (L/2) n x F_s; on j: force F_n n - F_s,
+// moment -(M_t + M_b) + (L/2) n x F_s.
+// Failure with one strength sigma_b:
+//     tension: sigma = -F_n / A + |M_b| R_b / I >= sigma_b
+//     shear:   tau   = |F_s| / A + |M_t| R_b / J >= sigma_b
+// (both in one step: the larger one names the mode). A broken bond is gone for good.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/particles.hpp"
+
+namespace dem {
+
+struct BondSpec {
+  Real youngs = 200e6;       // Y_b [Pa]
+  Real stiffness_ratio = 1;  // psi = k_n / k_t [-]
+  Real lambda = 0.68;        // radius multiplier [-]
+  Real strength = 15e6;      // sigma_b, tension and shear [Pa]
+  Real gap_tolerance = 0;    // pairs with gap <= this are bonded [m]
+  // R_c: "contact" = radius of the flattened contact left by compaction,
+  // sqrt(R* delta_max); "min_radius" = min(R_i, R_j) (Potyondy & Cundall).
+  std::string radius_reading = "contact";
+};
+
+enum class BreakMode : std::uint8_t { Intact = 0, Tension = 1, Shear = 2 };
+
+struct BondBreak {
+  Real time;
+  long step;
+  std::int64_t i, j;  // particle ids
+  BreakMode mode;
+  Real angle_deg;     // angle between the bond axis and the vertical, 0-90
+  Real top_z;         // upper punch position when it broke [m]
+  Real sigma, tau;    // the stresses that broke it [Pa]
+};
+
+/// One bond's state as written to a snapshot.
+struct BondRecord {
+  std::int64_t i, j;
+  Real radius, fn, fs, mt, mb;
+};
+
+/// Stiffest bond mode as a time step: sqrt(m_eff / k) over every intact bond.
+struct BondStep {
+  Real dt = 0;  // 0 = no bond
+  std::string mode;
+};
+
+class BondSet {
+ public:
+  explicit BondSet(BondSpec spec) : spec_(std::move(spec)) {}
+
+  const BondSpec& spec() const { return spec_; }
+  std::size_t size() const { return a_.size(); }
+  long intact() const { return intact_; }
+  long broken(BreakMode m) const { return m == BreakMode::Tension ? n_tension_ : n_shear_; }
+  const std::vector<BondBreak>& breaks() const { return breaks_; }
+
+  /// A bond between particle indices a and b with radius rb, its length the current
+  /// centre distance.
+  void add(const Particles& p, Index a, Index b, Real rb);
+  /// Particles were re-sorted: new index k holds the particle of old index order[k].
+  void remap(const std::vector<Index>& order);
+  /// Updates every intact bond over the step dt, breaks those over their strength, and
+  /// adds forces and torques of the intact ones to p.f and p.t.
+  void apply(Particles& p, Real dt, Real time, long step, Real top_z);
+  /// Elastic energy stored in the intact bonds [J].
+  Real energy() const;
+  BondStep critical_step(const Particles& p) const;
+  std::vector<BondRecord> records(const Particles& p) const;
+  /// Per particle (by index): bonds of that particle broken so far.
+  std::vector<int> broken_per_particle(std::size_t n) const;
+
+  // per-bond state, in creation order (read by tests and output)
+  Real fn(std::size_t k) const { return fn_[k]; }
+  Vec3 fs(std::size_t k) const { return fs_[k]; }
+  Real mt(std::size_t k) const { return mt_[k]; }
+  Vec3 mb(std::size_t k) const { return mb_[k]; }
+  Real radius(std::size_t k) const { return rb_[k]; }
+  Real length0(std::size_t k) const { return l0_[k]; }
+  BreakMode state(std::size_t k) const { return state_[k]; }
+  Real area(std::size_t k) const { return kPi * rb_[k] * rb_[k]; }
+  Real kn(std::size_t k) const { return spec_.youngs / l0_[k]; }  // per unit area [Pa/m]
+  Real kt(std::size_t k) const { return kn(k) / spec_.stiffness_ratio; }
+
+ private:
+  void index();  // per-particle lists of bonds (CSR), rebuilt after a re-sort
+
+  BondSpec spec_;
+  std::vector<Index> a_, b_;
+  std::vector<std::int64_t> id_a_, id_b_;
+  std::vector<Real> rb_, l0_, fn_, mt_;
+  std::vector<Vec3> fs_, mb_;
+  std::vector<BreakMode> state_;
+  // this step's action on each end, for the gather
+  std::vector<Vec3> f_, ma_, mb_end_;
+  std::vector<std::uint8_t> now_;  // broke in this step
+  std::vector<Real> sig_, tau_;    // the stresses that broke it
+  // CSR: bonds of particle i are first_[i]..first_[i+1] in list_ (as end a) and
+  // second_[i]..second_[i+1] in list2_ (as end b)
+  std::vector<Index> first_, list_, second_, list2_;
+  std::size_t indexed_n_ = 0;
+  long intact_ = 0, n_tension_ = 0, n_shear_ = 0;
+  std::vector<BondBreak> breaks_;
+};
+
+}  // namespace dem
