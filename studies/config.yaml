@@ -42,6 +42,14 @@ scene:
     surface_tension: 0.073          # gamma [N/m]
     liquid_content: 0.05            # V_L, liquid volume / solid volume per particle
     contact_angle: 0.0
+  bonds:
+    model: parallel                 # Potyondy-Cundall, made after unloading and die removal
+    radius_multiplier: 0.68         # lambda
+    radius_reading: contact         # R_c = flattened contact radius sqrt(R* delta_max); or min_radius
+    youngs_modulus: 200.0e+6        # Y_b
+    stiffness_ratio: 1.0            # k_n / k_t
+    strength: 15.0e+6               # sigma_b, tension and shear
+    gap_tolerance: 0.0              # bond touching pairs only
   gravity: 9.81
   time_step:
     fraction: 0.2
@@ -64,6 +72,20 @@ stages:
     snapshot_packings: [0.525, 0.648]   # stages A and B of Fig. 3-5
   unload:
     velocity: 5.0e-5
+  relax:
+    # die removed; real inertia; local damping settles the free compact before bonding
+    # (undamped, its vibration left 396 of the 703 touching pairs of the smoke compact).
+    steps: 10000
+    remove_die: true
+    local_damping: 0.7
+    mass_scaling: 1.0
+  bond: {}
+  compress:
+    # unconfined compression, no mass scaling; velocity set per profile (strain rate ~130/s)
+    velocity: 0.2
+    final_strain: 0.08
+    mass_scaling: 1.0
+    snapshot_strains: [0.011, 0.0251, 0.0456, 0.0613]   # Figs. 7 and 8
 
 # Fidelity profiles. `threads` is the solver's OpenMP thread count of a run (not a scene key):
 # a 300-particle run is no faster on 2 threads, and on a loaded 2-core machine 2 spinning threads
@@ -106,6 +128,7 @@ profiles:
       fill: {gravity_scale: 1000.0, max_time: 0.005, ke_ratio: 1.0e-3}
       compact: {velocity: 5.0e-4, mass_scaling: 1.0e+7}
       unload: {velocity: 5.0e-4}
+      compress: {velocity: 0.05}
   preview:
     # v sqrt(s) = 0.63: I ~ 5e-4 at the target (extrapolated), ~1.3e+5 compaction steps.
     threads: 2
@@ -116,6 +139,7 @@ profiles:
       fill: {gravity_scale: 100.0, max_time: 0.02}
       compact: {velocity: 2.0e-5, mass_scaling: 1.0e+9}
       unload: {velocity: 2.0e-5}
+      compress: {velocity: 0.1}
   paper:
     # Table 1: N = 10,000, D = 1 mm (20 mean diameters), mass scaling 1e10.
     # v sqrt(s) = 0.5: I ~ 2e-4 at the target (extrapolated), ~3e+5 compaction steps; the fill

@@ -10,7 +10,7 @@ import sys
 
 import yaml
 
-STAGE_ORDER = ("fill", "compact", "unload")
+STAGE_ORDER = ("fill", "compact", "unload", "relax", "bond", "compress")
 
 # YAML 1.1 (PyYAML, hence Snakemake's config) reads 9.0e9 as a string; yaml-cpp would read it as
 # a number, so the mistake would otherwise only show up as a type error deep in the solver.
@@ -52,7 +52,9 @@ def build_scene(base, profile, case):
         raise ValueError(f"unknown stage(s) {sorted(unknown)}; known: {list(STAGE_ORDER)}")
     stage_settings["compact"]["target_packing"] = case["target_packing"]
     scene["stages"] = [
-        {"type": name, **stage_settings[name]} for name in STAGE_ORDER if name in stage_settings
+        {"type": name, **(stage_settings[name] or {})}
+        for name in STAGE_ORDER
+        if name in stage_settings
     ]
     check_numbers(scene)
     return scene

@@ -52,6 +52,25 @@ stages:
 """
 TINY_TARGET = 0.702
 
+# The tiny scene through all four stages of the study: plastic contacts (so that the compact
+# keeps its shape), unloading, removal of the die, a damped relaxation, bonding (radius reading
+# min_radius, so that a few bonds break within 6 % strain) and unconfined compression.
+TINY_BONDED_SCENE = (
+    TINY_SCENE.replace("  normal: hertz\n", "  normal: thornton_ning\n  yield_pressure: 300.0e6\n")
+    .replace("stages:\n", "bonds:\n  model: parallel\n  radius_reading: min_radius\nstages:\n")
+    + """\
+  - type: relax
+    steps: 3000
+    local_damping: 0.7
+  - type: bond
+  - type: compress
+    velocity: 0.2
+    final_strain: 0.06
+    snapshot_strains: [0.011, 0.0251, 0.0456]
+"""
+)
+TINY_BONDED_STRAINS = [0.011, 0.0251, 0.0456]
+
 
 def tool_env():
     """Environment for subprocesses: Debian's python3 first, as .ci/run sets it."""
@@ -67,13 +86,11 @@ def dem():
     return DEM
 
 
-@pytest.fixture(scope="session")
-def tiny_run(dem, tmp_path_factory):
-    """A real run file of the tiny scene, made once per test session."""
-    d = tmp_path_factory.mktemp("tiny") / "case1"
+def _run_scene(dem, tmp_path_factory, text, name):
+    d = tmp_path_factory.mktemp(name) / "case1"
     d.mkdir()
     scene = d / "scene.yaml"
-    scene.write_text(TINY_SCENE)
+    scene.write_text(text)
     out = d / "run.h5"
     # One thread: same result, and on a loaded 2-core machine 2 OpenMP threads ran this scene in
     # 162 s instead of 5 s (spinning threads without a free core).
@@ -87,3 +104,15 @@ def tiny_run(dem, tmp_path_factory):
     assert proc.returncode == 0, f"dem run failed ({proc.returncode}):\n{proc.stdout}\n{proc.stderr}"
     assert out.is_file() and out.stat().st_size > 0
     return out
+
+
+@pytest.fixture(scope="session")
+def tiny_run(dem, tmp_path_factory):
+    """A real run file of the tiny scene (fill, compact, unload), made once per session."""
+    return _run_scene(dem, tmp_path_factory, TINY_SCENE, "tiny")
+
+
+@pytest.fixture(scope="session")
+def tiny_bonded_run(dem, tmp_path_factory):
+    """A real run file of the tiny scene through bonding and unconfined compression."""
+    return _run_scene(dem, tmp_path_factory, TINY_BONDED_SCENE, "tiny_bonded")
