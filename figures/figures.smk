@@ -66,3 +66,88 @@ rule compaction_table:
         "../envs/python.yaml"
     script:
         "../studies/summarise_compaction.py"
+
+
+# Per-case table of the unconfined compression (strength, peak strain, broken bonds).
+rule strength_table:
+    input:
+        runs_in_all,
+    output:
+        csv=f"{RESULTS}/{{profile}}/tables/strength.csv",
+    params:
+        cases=CASES_IN_ALL,
+    log:
+        f"{RESULTS}/{{profile}}/tables/strength.log",
+    conda:
+        "../envs/python.yaml"
+    script:
+        "../studies/summarise_strength.py"
+
+
+rule fig06:
+    input:
+        runs_in_all,
+    output:
+        pdf=f"{RESULTS}/{{profile}}/figures/fig06_strength.pdf",
+        png=f"{RESULTS}/{{profile}}/figures/fig06_strength.png",
+        csv=f"{RESULTS}/{{profile}}/figures/fig06_strength.csv",
+    params:
+        cases=CASES_IN_ALL,
+    log:
+        f"{RESULTS}/{{profile}}/figures/fig06_strength.log",
+    conda:
+        "../envs/python.yaml"
+    script:
+        "fig06_strength.py"
+
+
+# Figs. 7-9 show case 1 only, at the snapshot strains of its compress stage.
+rule fig07:
+    input:
+        run=f"{RESULTS}/{{profile}}/case1/run.h5",
+    output:
+        pdf=f"{RESULTS}/{{profile}}/figures/fig07_failure.pdf",
+        png=f"{RESULTS}/{{profile}}/figures/fig07_failure.png",
+        csv=f"{RESULTS}/{{profile}}/figures/fig07_failure.csv",
+    params:
+        case="1",
+    log:
+        f"{RESULTS}/{{profile}}/figures/fig07_failure.log",
+    conda:
+        "../envs/python.yaml"
+    script:
+        "fig07_failure.py"
+
+
+rule fig08:
+    input:
+        run=f"{RESULTS}/{{profile}}/case1/run.h5",
+    output:
+        pdf=f"{RESULTS}/{{profile}}/figures/fig08_broken_bonds.pdf",
+        png=f"{RESULTS}/{{profile}}/figures/fig08_broken_bonds.png",
+        csv=f"{RESULTS}/{{profile}}/figures/fig08_broken_bonds.csv",
+    params:
+        case="1",
+    log:
+        f"{RESULTS}/{{profile}}/figures/fig08_broken_bonds.log",
+    conda:
+        "../envs/python.yaml"
+    script:
+        "fig08_broken_bonds.py"
+
+
+rule fig09:
+    input:
+        run=f"{RESULTS}/{{profile}}/case1/run.h5",
+    output:
+        pdf=f"{RESULTS}/{{profile}}/figures/fig09_bond_angles.pdf",
+        png=f"{RESULTS}/{{profile}}/figures/fig09_bond_angles.png",
+        csv=f"{RESULTS}/{{profile}}/figures/fig09_bond_angles.csv",
+    params:
+        case="1",
+    log:
+        f"{RESULTS}/{{profile}}/figures/fig09_bond_angles.log",
+    conda:
+        "../envs/python.yaml"
+    script:
+        "fig09_bond_angles.py"

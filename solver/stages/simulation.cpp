@@ -385,9 +385,12 @@ void Simulation::run_stage(const StageSpec& st, RunRecord& rec) {
     }
     w.top_vz = st.type == "unload" ? st.velocity : -st.velocity;
   }
+  Real compact_radius = 0;
   if (st.type == "compress") {
     h0_ = w.top_z - w.bottom_z;
     area0_ = die_area();
+    for (std::size_t k = 0; k < sys_.p.size(); ++k)
+      compact_radius = std::max(compact_radius, std::hypot(sys_.p.x[k].x(), sys_.p.x[k].y()) + sys_.p.r[k]);
     // the punch now rests on the highest particle: the loads of the previous position are stale
     sys_.loads.top = 0;
     sys_.loads.n_top = 0;
@@ -524,6 +527,10 @@ void Simulation::run_stage(const StageSpec& st, RunRecord& rec) {
   if (st.type == "compress") {
     r.num_attrs["initial_height"] = h0_;
     r.num_attrs["cross_section"] = area0_;
+    // the free compact is wider than the die it was pressed in (radial spring-back): its outer
+    // radius at the start, for a stress on the compact's own section (area ratio die/compact)
+    r.num_attrs["compact_radius"] = compact_radius;
+    r.num_attrs["cross_section_compact"] = kPi * compact_radius * compact_radius;
     r.num_attrs["final_strain"] = st.final_strain;
     r.num_attrs["strength"] = peak_stress;
     r.num_attrs["strain_at_peak"] = peak_strain;

@@ -53,14 +53,15 @@ stages:
 TINY_TARGET = 0.702
 
 # The tiny scene through all four stages of the study: plastic contacts (so that the compact
-# keeps its shape), unloading, removal of the die, a damped relaxation, bonding (radius reading
+# keeps its shape), unloading, removal of the die, a damped relaxation (10,000 steps: 3,000 left
+# particles moving at 0.15 m/s when bonded), bonding (radius reading
 # min_radius, so that a few bonds break within 6 % strain) and unconfined compression.
 TINY_BONDED_SCENE = (
     TINY_SCENE.replace("  normal: hertz\n", "  normal: thornton_ning\n  yield_pressure: 300.0e6\n")
     .replace("stages:\n", "bonds:\n  model: parallel\n  radius_reading: min_radius\nstages:\n")
     + """\
   - type: relax
-    steps: 3000
+    steps: 10000
     local_damping: 0.7
   - type: bond
   - type: compress

@@ -146,18 +146,20 @@ def test_stiff_bonds_set_the_time_step(dem, tmp_path):
 
 
 def test_small_compression_of_a_bonded_compact_is_elastic(dem, tmp_path):
-    """Loaded to 1.2 % strain and unloaded at 0.05 m/s, the tiny bonded compact returns along its
-    loading line: no bond breaks; the unloading stress at the loading strains differs by 4 % of
+    """Loaded to 1.2 % strain and unloaded at 0.02 m/s, the tiny bonded compact returns along its
+    loading line: no bond breaks; the unloading stress at the loading strains differs by 3.5 % of
     the peak on average (measured; 10 % allowed: the curves are sampled from a dynamic run of
-    180 particles), and 91 % of the loading work comes back (>= 80 %; friction and rolling
-    resistance dissipate a little, and more than 100 % would be energy created)."""
+    180 particles), and 92 % of the loading work comes back (>= 80 %; friction and rolling
+    resistance dissipate a little, and more than 100 % would be energy created). At 0.05 m/s the
+    same compact, still seating under the punch, gave 8 % and 78 %: the test needs the slower
+    punch."""
     text = TINY_BONDED_SCENE[: TINY_BONDED_SCENE.index("  - type: compress")] + """\
   - type: compress
-    velocity: 0.05
+    velocity: 0.02
     final_strain: 0.012
   - type: unload
     name: release
-    velocity: 0.05
+    velocity: 0.02
 """
     proc, _, out = dem_run(dem, tmp_path, text)
     assert proc.returncode == 0, proc.stderr
