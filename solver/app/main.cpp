@@ -16,7 +16,7 @@
 int main(int argc, char** argv) {
   CLI::App app{"dem: a DEM solver for die compaction and unconfined compression of wet iron-ore "
                "compacts (He et al. 2015).\nExit codes: 0 ok, 1 usage or I/O error, 2 invalid "
-               "scene, 3 numerical instability."};
+               "scene, 3 numerical instability, 4 checkpoint refused (another scene or solver build, or damaged)."};
   app.set_version_flag("--version", std::string(DEM_VERSION) + " (" + DEM_GIT_REVISION + ")");
   app.require_subcommand(1);
 
@@ -30,6 +30,14 @@ int main(int argc, char** argv) {
   run->add_option("-t,--threads", threads, "OpenMP threads")->check(CLI::Range(1, 256));
   run->add_flag("-q,--quiet", quiet, "No progress line (the summary line stays)");
   run->add_option("--seed", seed, "Override the scene's seed")->check(CLI::Range(0LL, 4294967295LL));
+  std::string ckpt_path;
+  bool resume = false;
+  run->add_option("--checkpoint", ckpt_path,
+                  "Checkpoint file (default OUTPUT.ckpt.h5 when the scene's checkpoint section "
+                  "sets an interval)");
+  run->add_flag("--resume", resume,
+                "Continue from the checkpoint if there is one (same scene and solver build), "
+                "else start; the result has the same bits as an uninterrupted run");
 
   auto* check = app.add_subcommand("check", "Validate a scene and print its time steps, then exit");
   check->add_option("scene", scene_path, "Scene file (YAML)")->required();
@@ -83,9 +91,23 @@ int main(int argc, char** argv) {
     opt.threads = threads;
     opt.progress = !quiet && isatty(STDERR_FILENO);
     opt.command_line = cmd;
+    if (ckpt_path.empty() && (scene.checkpoint_every_steps > 0 || scene.checkpoint_every_seconds > 0))
+      ckpt_path = out_path + ".ckpt.h5";
+    opt.checkpoint_path = ckpt_path;
+    if (resume && ckpt_path.empty())
+      throw std::runtime_error("--resume needs a checkpoint: give --checkpoint or set the scene's "
+                               "checkpoint.every_steps / every_seconds");
     dem::Simulation sim(scene, opt);
+    if (resume && std::filesystem::exists(ckpt_path)) {
+      sim.resume(ckpt_path);
+      if (!quiet) fmt::print(stderr, "dem: resuming from {}\n", ckpt_path);
+    }
     dem::RunRecord rec = sim.run();
     dem::write_run_hdf5(rec, out_path);
+    if (!ckpt_path.empty()) {  // the run is complete: its checkpoint is stale
+      std::error_code ec;
+      std::filesystem::remove(ckpt_path, ec);
+    }
     std::string stages;
     for (const auto& st : rec.stages) {
       const auto& c = st.ts.cols;
@@ -115,6 +137,9 @@ int main(int argc, char** argv) {
   } catch (const dem::InstabilityError& e) {
     fmt::print(stderr, "dem: stopped, no output written: {}\n", e.what());
     return 3;
+  } catch (const dem::CheckpointError& e) {
+    fmt::print(stderr, "dem: checkpoint refused, nothing run: {}\n", e.what());
+    return 4;
   } catch (const std::exception& e) {
     fmt::print(stderr, "dem: error: {}\n", e.what());
     return 1;

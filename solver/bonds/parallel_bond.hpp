@@ -86,6 +86,15 @@ class BondSet {
   /// Per particle (by index): bonds of that particle broken so far.
   std::vector<int> broken_per_particle(std::size_t n) const;
 
+  /// Checkpoint state (the spec is the scene's and is not stored).
+  template <class A>
+  void state(A& a) {
+    a.io(a_); a.io(b_); a.io(id_a_); a.io(id_b_); a.io(rb_); a.io(l0_); a.io(fn_); a.io(mt_);
+    a.io(fs_); a.io(mb_); a.io(state_); a.io(f_); a.io(ma_); a.io(mb_end_); a.io(sig_); a.io(tau_);
+    a.io(intact_); a.io(n_tension_); a.io(n_shear_); a.io(breaks_);
+    if constexpr (A::kLoading) indexed_n_ = 0;  // per-particle lists rebuilt on first use
+  }
+
   // per-bond state, in creation order (read by tests and output)
   Real fn(std::size_t k) const { return fn_[k]; }
   Vec3 fs(std::size_t k) const { return fs_[k]; }

@@ -17,6 +17,7 @@
 #include "contact/contact_law.hpp"
 #include "core/system.hpp"
 #include "geometry/contact_geometry.hpp"
+#include "io/archive.hpp"
 #include "neighbors/verlet_list.hpp"
 
 namespace dem {
@@ -58,6 +59,9 @@ class EngineBase {
   virtual std::size_t create_bonds(System& s, const BondSpec& spec) = 0;
   /// The run's bonds; null until create_bonds (no bond state otherwise).
   virtual const BondSet* bonds() const = 0;
+  /// Everything the next steps depend on, for a checkpoint; load() restores it exactly.
+  virtual void save(ArchiveOut& a) = 0;
+  virtual void load(ArchiveIn& a, const BondSpec& spec) = 0;
 };
 
 template <class Law>
@@ -70,6 +74,9 @@ class Engine final : public EngineBase {
       : pp_(pp), pw_(pw), verlet_(skin, Law::kReachesBeyondContact ? reach : 0.0) {}
 
   bool integrates_rotation() const override { return Law::kTorque || bonds_; }
+
+  void save(ArchiveOut& a) override { state(a, BondSpec{}); }
+  void load(ArchiveIn& a, const BondSpec& spec) override { state(a, spec); }
   const BondSet* bonds() const override { return bonds_.get(); }
 
   std::size_t create_bonds(System& s, const BondSpec& spec) override {
@@ -186,6 +193,50 @@ class Engine final : public EngineBase {
   }
 
  private:
+  template <class A>
+  void state(A& a, const BondSpec& spec) {
+    std::string law = Law::name();
+    a.io(law);
+    if (law != Law::name())
+      throw CheckpointError("checkpoint holds contact law " + law + ", the scene builds " + Law::name());
+    std::uint64_t hist_size = sizeof(History);
+    a.io(hist_size);
+    if (hist_size != sizeof(History)) throw CheckpointError("checkpoint history layout differs");
+    list_.state(a);
+    verlet_.state(a);
+    a.io(built_once_);
+    a.io(walls_build_);
+    a.io(hist_);
+    a.io(active_);
+    for (int w = 0; w < Walls::kCount; ++w) {
+      a.io(wall_hist_[w]);
+      a.io(wall_active_[w]);
+      a.io(cand_[w]);
+    }
+    std::uint8_t has_bonds = bonds_ != nullptr;
+    a.io(has_bonds);
+    if constexpr (A::kLoading) {
+      const std::size_t np = list_.size();
+      fpair_.assign(np, Vec3::Zero());
+      if constexpr (Law::kTorque) arm_.assign(np, Vec3::Zero());
+      if constexpr (Law::kMoments) {
+        mi_.assign(np, Vec3::Zero());
+        mj_.assign(np, Vec3::Zero());
+      }
+      obs_fn_.assign(np, 0);
+      obs_ft_.assign(np, 0);
+      obs_ov_.assign(np, 0);
+      obs_e_.assign(np, 0);
+      for (int w = 0; w < Walls::kCount; ++w) {
+        wall_f_[w].assign(cand_[w].size(), Vec3::Zero());
+        wall_touch_[w].assign(cand_[w].size(), 0);
+      }
+      bonds_.reset();
+      if (has_bonds) bonds_ = std::make_unique<BondSet>(spec);
+    }
+    if (bonds_) bonds_->state(a);
+  }
+
   template <bool kDamp, bool kRot>
   void step_impl(System& s, Real dt) {
     Particles& p = s.p;

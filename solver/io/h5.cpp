@@ -78,6 +78,22 @@ void attr(hid_t loc, const std::string& name, double value) {
   check(H5Awrite(a.id(), H5T_NATIVE_DOUBLE, &value), "write attribute " + name, 0);
 }
 
+void write_bytes(hid_t loc, const std::string& name, const std::string& bytes) {
+  const hsize_t d[1] = {bytes.size()};
+  write_raw(loc, name, H5T_NATIVE_UINT8, 1, d, bytes.data());
+}
+
+std::string read_bytes(hid_t loc, const std::string& name) {
+  Handle ds(check(H5Dopen2(loc, name.c_str(), H5P_DEFAULT), "open dataset " + name), H5Dclose);
+  Handle space(check(H5Dget_space(ds.id()), "dataspace"), H5Sclose);
+  const hssize_t n = H5Sget_simple_extent_npoints(space.id());
+  std::string v(static_cast<std::size_t>(n), '\0');
+  if (n > 0)
+    check(H5Dread(ds.id(), H5T_NATIVE_UINT8, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()),
+          "read " + name, 0);
+  return v;
+}
+
 std::vector<double> read_doubles(hid_t loc, const std::string& name) {
   Handle ds(check(H5Dopen2(loc, name.c_str(), H5P_DEFAULT), "open dataset " + name), H5Dclose);
   Handle space(check(H5Dget_space(ds.id()), "dataspace"), H5Sclose);

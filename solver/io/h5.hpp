@@ -37,7 +37,9 @@ void write(hid_t loc, const std::string& name, const std::vector<Vec3>& v);  // 
 void attr(hid_t loc, const std::string& name, const std::string& value);
 void attr(hid_t loc, const std::string& name, double value);
 
+void write_bytes(hid_t loc, const std::string& name, const std::string& bytes);  // uint8 1-D
 std::vector<double> read_doubles(hid_t loc, const std::string& name);
+std::string read_bytes(hid_t loc, const std::string& name);
 std::string read_string_attr(hid_t loc, const std::string& name);
 
 }  // namespace dem::h5

@@ -20,6 +20,11 @@ struct PairList {
   std::vector<Index> second_start;  // entries of second_pair with i as second
   std::vector<Index> second_pair;   // pair indices, ascending within each particle
   std::size_t size() const { return i.size(); }
+  template <class A>
+  void state(A& a) {
+    a.io(i); a.io(j); a.io(rsum); a.io(r_star); a.io(m_star);
+    a.io(first_start); a.io(second_start); a.io(second_pair);
+  }
 };
 
 class VerletList {
@@ -39,6 +44,13 @@ class VerletList {
 
   /// Per-pair inverse-mass constants after the mass scaling changed.
   static void refresh_masses(const Particles& p, PairList& out);
+
+  /// Checkpoint state: the positions of the last build decide the next one.
+  template <class A>
+  void state(A& a) {
+    a.io(builds_);
+    a.io(x_build_);
+  }
 
  private:
   Real skin_;

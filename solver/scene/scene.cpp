@@ -388,6 +388,11 @@ Scene parse_scene(const std::string& text, const std::string& source) {
   sc.progress_seconds = out.number("progress_seconds");
   out.finish();
 
+  Section ck(root["checkpoint"], "checkpoint", "checkpoint", errs);
+  sc.checkpoint_every_steps = ck.integer("every_steps");
+  sc.checkpoint_every_seconds = ck.number("every_seconds");
+  ck.finish();
+
   YAML::Node st = root["stages"];
   if (!st || !st.IsSequence() || st.size() == 0) {
     errs.push_back("'stages' must be a non-empty list of stages, each with a 'type' "
@@ -484,7 +489,7 @@ Scene parse_scene(const std::string& text, const std::string& source) {
                      "(it creates the particles)");
   }
   top.finish({"particles", "die", "walls", "contact", "capillary", "bonds", "time_step",
-              "neighbor", "output", "stages"});
+              "neighbor", "output", "checkpoint", "stages"});
 
   if (!errs.empty()) {
     std::string msg = fmt::format("{}: {} problem{} in the scene:", source, errs.size(),

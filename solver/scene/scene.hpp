@@ -56,6 +56,8 @@ struct Scene {
   bool unsafe_override = false;  // accept a step above the stable limit (stability studies)
   Real skin = 0;
   long output_every = 200;
+  long checkpoint_every_steps = 0;
+  Real checkpoint_every_seconds = 0;
   Real progress_seconds = 0.5;
   std::vector<StageSpec> stages;
 };

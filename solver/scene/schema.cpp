@@ -164,6 +164,12 @@ std::vector<KeySpec> build() {
     s.doc = "Wall-time interval of the progress line on a terminal.";
     v.push_back(s);
   }
+  // checkpoints
+  v.push_back(integer("checkpoint", "every_steps", "0", 0, 1e12,
+                      "Write a checkpoint every this many steps (0 = not by steps); `dem run "
+                      "--resume` continues from it to the same bits."));
+  v.push_back(num("checkpoint", "every_seconds", "s", "0", 0, kInf, false, false,
+                  "Write a checkpoint every this many seconds of wall time (0 = not by time)."));
   // stages
   v.push_back(choice("stage", "type", "",
                      {"fill", "compact", "unload", "hold", "relax", "bond", "compress"},

@@ -1,11 +1,14 @@
 #include "stages/simulation.hpp"
 
 #include <omp.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <array>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <numeric>
@@ -16,6 +19,7 @@
 
 #include "contact/law_select.hpp"
 #include "core/rng.hpp"
+#include "io/h5.hpp"
 #include "revision.hpp"
 
 namespace dem {
@@ -298,14 +302,17 @@ void Simulation::progress(const StageSpec& st, double frac, bool force) {
   std::fflush(stderr);
 }
 
-void Simulation::run_stage(const StageSpec& st, RunRecord& rec) {
-  StageRecord r;
+bool Simulation::begin_stage(const StageSpec& st, RunRecord& rec) {
+  StageRun& c = cur_;
+  c.begun = true;
+  StageRecord& r = c.r;
+  r = StageRecord{};
   r.name = st.name;
   r.type = st.type;
   stage_wall_start_ = now_s();
   stage_step0_ = sys_.step;
   Walls& w = sys_.walls;
-  const std::size_t breaks0 = engine_->bonds() ? engine_->bonds()->breaks().size() : 0;
+  c.breaks0 = engine_->bonds() ? engine_->bonds()->breaks().size() : 0;
 
   Real s = st.type == "fill" ? 1.0 : (st.type == "hold" ? sys_.mass_scaling : st.mass_scaling);
   if (s != sys_.mass_scaling) {
@@ -371,7 +378,7 @@ void Simulation::run_stage(const StageSpec& st, RunRecord& rec) {
                    {"wall_time_s", now_s() - stage_wall_start_}};
     r.str_attrs = {{"stop_reason", "bonded"}, {"radius_reading", scene_.bond.radius_reading}};
     rec.stages.push_back(std::move(r));
-    return;
+    return false;
   }
 
   if (st.type == "compact" || st.type == "unload" || st.type == "compress") {
@@ -385,38 +392,50 @@ void Simulation::run_stage(const StageSpec& st, RunRecord& rec) {
     }
     w.top_vz = st.type == "unload" ? st.velocity : -st.velocity;
   }
-  Real compact_radius = 0;
   if (st.type == "compress") {
     h0_ = w.top_z - w.bottom_z;
     area0_ = die_area();
     for (std::size_t k = 0; k < sys_.p.size(); ++k)
-      compact_radius = std::max(compact_radius, std::hypot(sys_.p.x[k].x(), sys_.p.x[k].y()) + sys_.p.r[k]);
+      c.compact_radius = std::max(c.compact_radius, std::hypot(sys_.p.x[k].x(), sys_.p.x[k].y()) + sys_.p.r[k]);
     // the punch now rests on the highest particle: the loads of the previous position are stale
     sys_.loads.top = 0;
     sys_.loads.n_top = 0;
   }
   r.ts = Series(columns());
-  const CriticalStep cs = critical(s);
-  const Real dt = scene_.dt_fraction * cs.dt_crit;
+  c.cs = critical(s);
+  c.dt = scene_.dt_fraction * c.cs.dt_crit;
+  const Real dt = c.dt;
   if (!primed_) {
     engine_->prime(sys_, dt);
     primed_ = true;
   }
   sample(r, engine_->observe(sys_));
 
-  std::vector<Real> pending = st.type == "compress" ? st.snapshot_strains : st.snapshot_packings;
-  std::sort(pending.begin(), pending.end());
-  std::string stop = "steps";
-  const long every = scene_.output_every;
+  c.pending = st.type == "compress" ? st.snapshot_strains : st.snapshot_packings;
+  std::sort(c.pending.begin(), c.pending.end());
   const Real g_eff = scene_.gravity * st.gravity_scale;
-  const Real t_fall = st.type == "fill" ? std::sqrt(2 * (w.top_z - w.bottom_z) / g_eff) : 0;
+  c.t_fall = st.type == "fill" ? std::sqrt(2 * (w.top_z - w.bottom_z) / g_eff) : 0;
   const Real m_mean = scene_.particle.density * kPi / 6 * d_mean_ * d_mean_ * d_mean_;
-  const Real ke_ref = st.ke_ratio * double(sys_.p.size()) * m_mean * g_eff * d_mean_;
-  const Real t0 = sys_.time;
-  const long steps0 = sys_.step;
-  bool settled = false;
-  Real peak_stress = -std::numeric_limits<Real>::infinity(), peak_strain = std::nan("");
+  c.ke_ref = st.ke_ratio * double(sys_.p.size()) * m_mean * g_eff * d_mean_;
+  c.t0 = sys_.time;
+  c.steps0 = sys_.step;
+  return true;
+}
 
+/// The stage's steps until its stop condition, from wherever cur_ stands (a fresh stage or
+/// one restored from a checkpoint).
+void Simulation::loop_stage(const StageSpec& st, RunRecord& rec) {
+  StageRun& c = cur_;
+  StageRecord& r = c.r;
+  const Real dt = c.dt;
+  const long every = scene_.output_every;
+  const Real t0 = c.t0;
+  const long steps0 = c.steps0;
+  std::vector<Real>& pending = c.pending;
+  Real& peak_stress = c.peak_stress;
+  Real& peak_strain = c.peak_strain;
+  const Real t_fall = c.t_fall, ke_ref = c.ke_ref;
+  std::string& stop = c.stop;
   for (;;) {
     engine_->step(sys_, dt);
     const long ks = sys_.step - steps0;
@@ -428,7 +447,7 @@ void Simulation::run_stage(const StageSpec& st, RunRecord& rec) {
         sample(r, o);
         sampled = true;
         if (o.kinetic_energy < ke_ref) {
-          settled = true;
+          c.settled = true;
           done = true;
           stop = "settled";
         }
@@ -495,11 +514,22 @@ void Simulation::run_stage(const StageSpec& st, RunRecord& rec) {
     }
     if (!sampled && (done || ks % every == 0)) sample(r, engine_->observe(sys_));
     if (done) break;
+    maybe_checkpoint(rec);
   }
+}
+
+void Simulation::end_stage(const StageSpec& st, RunRecord& rec) {
+  StageRun& c = cur_;
+  StageRecord& r = c.r;
+  Walls& w = sys_.walls;
+  const CriticalStep& cs = c.cs;
+  const Real dt = c.dt, t0 = c.t0, s = sys_.mass_scaling, ke_ref = c.ke_ref;
+  const long steps0 = c.steps0;
+  const std::size_t breaks0 = c.breaks0;
   w.top_vz = 0;
   progress(st, 1, true);
   snapshot(st.name + "_end", st.name, rec);
-  const double wall = now_s() - stage_wall_start_;
+  const double wall = c.wall_before + (now_s() - stage_wall_start_);
   r.num_attrs = {{"dt", dt},
                  {"dt_crit", cs.dt_crit},
                  {"dt_rayleigh", cs.rayleigh},
@@ -513,7 +543,7 @@ void Simulation::run_stage(const StageSpec& st, RunRecord& rec) {
                  {"punch_velocity", st.velocity}};
   if (cs.bond > 0) r.num_attrs["dt_bond"] = cs.bond;
   if (st.type == "fill") {
-    r.num_attrs["settled"] = settled ? 1 : 0;
+    r.num_attrs["settled"] = c.settled ? 1 : 0;
     r.num_attrs["local_damping"] = st.local_damping;
     r.num_attrs["gravity_scale"] = st.gravity_scale;
     r.num_attrs["ke_threshold_J"] = ke_ref;
@@ -529,11 +559,11 @@ void Simulation::run_stage(const StageSpec& st, RunRecord& rec) {
     r.num_attrs["cross_section"] = area0_;
     // the free compact is wider than the die it was pressed in (radial spring-back): its outer
     // radius at the start, for a stress on the compact's own section (area ratio die/compact)
-    r.num_attrs["compact_radius"] = compact_radius;
-    r.num_attrs["cross_section_compact"] = kPi * compact_radius * compact_radius;
+    r.num_attrs["compact_radius"] = c.compact_radius;
+    r.num_attrs["cross_section_compact"] = kPi * c.compact_radius * c.compact_radius;
     r.num_attrs["final_strain"] = st.final_strain;
-    r.num_attrs["strength"] = peak_stress;
-    r.num_attrs["strain_at_peak"] = peak_strain;
+    r.num_attrs["strength"] = c.peak_stress;
+    r.num_attrs["strain_at_peak"] = c.peak_strain;
     r.num_attrs["strain_rate"] = st.velocity / h0_;
     r.str_attrs["stress_definition"] = "punch force / (pi D^2/4), D the die diameter";
     r.str_attrs["strain_definition"] = "punch displacement / compact height at the start";
@@ -551,21 +581,202 @@ void Simulation::run_stage(const StageSpec& st, RunRecord& rec) {
                                      : std::nan(""));
     }
   }
-  r.str_attrs["stop_reason"] = stop;
+  r.str_attrs["stop_reason"] = c.stop;
   r.str_attrs["dt_limit"] = cs.limiting;
   rec.stages.push_back(std::move(r));
 }
 
-RunRecord Simulation::run() {
-  RunRecord rec;
-  wall_start_ = now_s();
-  const std::string started = iso_now();
-  omp_set_num_threads(opt_.threads);
-  for (const auto& st : scene_.stages) {
-    if (st.type == "fill") generate(st.packing);
-    run_stage(st, rec);
+
+// ---- the run, checkpoints and resume ---------------------------------------------------------
+
+namespace {
+constexpr const char* kCheckpointFormat = "dem checkpoint 1";
+
+template <class A>
+void io_record(A& a, StageRecord& r) {
+  a.io(r.name); a.io(r.type); a.io(r.ts.names); a.io(r.ts.cols); a.io(r.num_attrs); a.io(r.str_attrs);
+}
+template <class A>
+void io_record(A& a, SnapshotRecord& s) {
+  a.io(s.label); a.io(s.stage); a.io(s.attrs); a.io(s.id); a.io(s.x); a.io(s.v); a.io(s.w); a.io(s.f);
+  a.io(s.r); a.io(s.contacts); a.io(s.has_bonds); a.io(s.bonds); a.io(s.broken);
+}
+template <class A, class T>
+void io_records(A& a, std::vector<T>& v) {
+  std::uint64_t n = v.size();
+  a.io(n);
+  if constexpr (A::kLoading) v.assign(n, T{});
+  for (auto& x : v) io_record(a, x);
+}
+template <class A>
+void io_particles(A& a, Particles& p) {
+  a.io(p.id); a.io(p.x); a.io(p.v); a.io(p.w); a.io(p.f); a.io(p.t); a.io(p.r); a.io(p.m);
+  a.io(p.inv_m); a.io(p.inv_I);
+}
+
+/// CRC-32 (the zlib polynomial) of the checkpoint state: a damaged file is refused.
+std::uint32_t crc32(const std::string& b) {
+  static const auto table = [] {
+    std::array<std::uint32_t, 256> t{};
+    for (std::uint32_t i = 0; i < 256; ++i) {
+      std::uint32_t c = i;
+      for (int k = 0; k < 8; ++k) c = (c & 1) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
+      t[i] = c;
+    }
+    return t;
+  }();
+  std::uint32_t c = 0xFFFFFFFFu;
+  for (unsigned char ch : b) c = table[(c ^ ch) & 0xFF] ^ (c >> 8);
+  return c ^ 0xFFFFFFFFu;
+}
+
+std::string build_id() {
+  return fmt::format("{} {} {} [{}]", DEM_VERSION, DEM_GIT_REVISION, DEM_COMPILER, DEM_FLAGS);
+}
+}  // namespace
+
+template <class A>
+void Simulation::state(A& a, RunRecord& rec) {
+  io_particles(a, sys_.p);
+  a.io(sys_.particle); a.io(sys_.walls); a.io(sys_.loads); a.io(sys_.gravity); a.io(sys_.time);
+  a.io(sys_.step); a.io(sys_.mass_scaling); a.io(sys_.local_damping);
+  a.io(volume_); a.io(reach_); a.io(d_mean_); a.io(primed_); a.io(h0_); a.io(area0_);
+  a.io(started_); a.io(wall_prior_); a.io(resumes_);
+  StageRun& c = cur_;
+  a.io(c.index); a.io(c.begun); io_record(a, c.r); a.io(c.dt);
+  a.io(c.cs.rayleigh); a.io(c.cs.contact); a.io(c.cs.bond); a.io(c.cs.dt_crit); a.io(c.cs.limiting);
+  a.io(c.pending); a.io(c.t0); a.io(c.steps0); a.io(c.settled); a.io(c.peak_stress);
+  a.io(c.peak_strain); a.io(c.breaks0); a.io(c.compact_radius); a.io(c.t_fall); a.io(c.ke_ref);
+  a.io(c.stop); a.io(c.wall_before);
+  a.io(rec.str_attrs); a.io(rec.num_attrs);
+  io_records(a, rec.stages);
+  io_records(a, rec.snapshots);
+  a.io(rec.bonds.present); a.io(rec.bonds.num_attrs); a.io(rec.bonds.str_attrs);
+  a.io(rec.bonds.breaks); a.io(rec.bonds.strain);
+}
+
+void Simulation::maybe_checkpoint(RunRecord& rec) {
+  if (opt_.checkpoint_path.empty()) return;
+  const long since = sys_.step - last_ckpt_step_;
+  bool due = scene_.checkpoint_every_steps > 0 && since >= scene_.checkpoint_every_steps;
+  if (!due && scene_.checkpoint_every_seconds > 0 && since % 64 == 0)
+    due = now_s() - last_ckpt_wall_ >= scene_.checkpoint_every_seconds;
+  if (due) write_checkpoint(rec);
+}
+
+void Simulation::write_checkpoint(RunRecord& rec) {
+  namespace fs = std::filesystem;
+  const double t = now_s();
+  // this stage's wall time so far goes into the state
+  const double wall_stage = cur_.wall_before, wall_run = wall_prior_;
+  cur_.wall_before += t - stage_wall_start_;
+  wall_prior_ += t - wall_start_;
+  ArchiveOut a;
+  state(a, rec);
+  engine_->save(a);
+  cur_.wall_before = wall_stage;
+  wall_prior_ = wall_run;
+  const fs::path target(opt_.checkpoint_path);
+  if (target.has_parent_path()) fs::create_directories(target.parent_path());
+  const fs::path tmp = target.parent_path() /
+                       fmt::format(".{}.tmp-{}", target.filename().string(), static_cast<long>(getpid()));
+  try {
+    {
+      h5::Handle f = h5::create_file(tmp.string());
+      h5::attr(f.id(), "format", kCheckpointFormat);
+      h5::attr(f.id(), "solver_build", build_id());
+      h5::attr(f.id(), "scene", scene_.text);
+      h5::attr(f.id(), "stage", scene_.stages[cur_.index].name);
+      h5::attr(f.id(), "step", double(sys_.step));
+      h5::attr(f.id(), "time", sys_.time);
+      h5::attr(f.id(), "written", iso_now());
+      h5::attr(f.id(), "state_bytes", double(a.bytes().size()));
+      h5::attr(f.id(), "state_crc32", fmt::format("{:08x}", crc32(a.bytes())));
+      h5::write_bytes(f.id(), "state", a.bytes());
+    }
+    fs::rename(tmp, target);
+  } catch (...) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    throw;
   }
-  const double wall = now_s() - wall_start_;
+  last_ckpt_step_ = sys_.step;
+  last_ckpt_wall_ = now_s();
+  ++checkpoints_written_;
+}
+
+void Simulation::resume(const std::string& path) {
+  std::string bytes, crc, scene_text, build, stage;
+  {
+    H5E_auto2_t func;
+    void* data;
+    H5Eget_auto2(H5E_DEFAULT, &func, &data);
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+    try {
+      h5::Handle f = h5::open_file(path);
+      if (h5::read_string_attr(f.id(), "format") != kCheckpointFormat)
+        throw CheckpointError("not a checkpoint of this solver");
+      build = h5::read_string_attr(f.id(), "solver_build");
+      scene_text = h5::read_string_attr(f.id(), "scene");
+      stage = h5::read_string_attr(f.id(), "stage");
+      crc = h5::read_string_attr(f.id(), "state_crc32");
+      bytes = h5::read_bytes(f.id(), "state");
+    } catch (const CheckpointError& e) {
+      H5Eset_auto2(H5E_DEFAULT, func, data);
+      throw CheckpointError(fmt::format("{}: {}", path, e.what()));
+    } catch (const std::exception& e) {
+      H5Eset_auto2(H5E_DEFAULT, func, data);
+      throw CheckpointError(fmt::format("{}: unreadable checkpoint (corrupt or truncated): {}",
+                                        path, e.what()));
+    }
+    H5Eset_auto2(H5E_DEFAULT, func, data);
+  }
+  if (build != build_id())
+    throw CheckpointError(fmt::format("{}: written by another solver build ({}); this one is {}. "
+                                      "Rerun from the scene, or resume with the solver that wrote it",
+                                      path, build, build_id()));
+  if (scene_text != scene_.text)
+    throw CheckpointError(fmt::format("{}: made from another scene (the scene text differs from {}); "
+                                      "remove the checkpoint to start over", path, scene_.source));
+  if (fmt::format("{:08x}", crc32(bytes)) != crc)
+    throw CheckpointError(fmt::format("{}: corrupt checkpoint (state checksum mismatch)", path));
+  ArchiveIn a(bytes);
+  state(a, rec_);
+  engine_->load(a, scene_.bond);
+  if (!a.done()) throw CheckpointError(fmt::format("{}: checkpoint state has trailing bytes", path));
+  ++resumes_;
+  resumed_from_ = path;
+  resumed_at_step_ = sys_.step;
+  resumed_stage_ = stage;
+  last_ckpt_step_ = sys_.step;
+}
+
+RunRecord Simulation::run() {
+  wall_start_ = now_s();
+  last_ckpt_wall_ = wall_start_;
+  if (started_.empty()) started_ = iso_now();
+  omp_set_num_threads(opt_.threads);
+  RunRecord& rec = rec_;
+  while (cur_.index < scene_.stages.size()) {
+    const StageSpec& st = scene_.stages[cur_.index];
+    if (!cur_.begun) {
+      stage_wall_start_ = now_s();
+      if (st.type == "fill") generate(st.packing);
+      if (begin_stage(st, rec)) {
+        loop_stage(st, rec);
+        end_stage(st, rec);
+      }
+    } else {  // restored in the middle of this stage
+      stage_wall_start_ = now_s();
+      stage_step0_ = sys_.step;
+      loop_stage(st, rec);
+      end_stage(st, rec);
+    }
+    const std::size_t next = cur_.index + 1;
+    cur_ = StageRun{};
+    cur_.index = next;
+  }
+  const double wall = wall_prior_ + (now_s() - wall_start_);
   rec.str_attrs = {{"scene", scene_.text},
                    {"scene_file", scene_.source},
                    {"git_revision", DEM_GIT_REVISION},
@@ -574,7 +785,7 @@ RunRecord Simulation::run() {
                    {"compile_flags", DEM_FLAGS},
                    {"contact_law", engine_->law_name()},
                    {"command_line", opt_.command_line},
-                   {"started", started},
+                   {"started", started_},
                    {"finished", iso_now()},
                    {"packing_definition",
                     "sum of sphere volumes / (pi D^2/4 x punch gap); overlaps not subtracted"}};
@@ -588,8 +799,15 @@ RunRecord Simulation::run() {
                    {"seed", double(scene_.seed)},
                    {"wall_time_s", wall},
                    {"particles", double(sys_.p.size())},
-                   {"die_diameter", scene_.die_diameter}};
-  return rec;
+                   {"die_diameter", scene_.die_diameter},
+                   {"resumed", double(resumes_)},
+                   {"checkpoints_written", double(checkpoints_written_)}};
+  if (resumes_ > 0) {
+    rec.str_attrs["resumed_from"] = resumed_from_;
+    rec.str_attrs["resumed_stage"] = resumed_stage_;
+    rec.num_attrs["resumed_at_step"] = double(resumed_at_step_);
+  }
+  return std::move(rec);
 }
 
 }  // namespace dem

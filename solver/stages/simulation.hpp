@@ -15,6 +15,25 @@ struct RunOptions {
   int threads = 1;
   bool progress = false;  // progress line on stderr
   std::string command_line;
+  std::string checkpoint_path;  // empty: no checkpoints
+};
+
+/// The progress of the current stage: enough to continue it after a restart.
+struct StageRun {
+  std::size_t index = 0;  // into Scene::stages
+  bool begun = false;
+  StageRecord r;
+  Real dt = 0;
+  CriticalStep cs;
+  std::vector<Real> pending;  // snapshot packings or strains still to come
+  Real t0 = 0;
+  long steps0 = 0;
+  bool settled = false;
+  Real peak_stress = -1e300, peak_strain = 0;
+  std::size_t breaks0 = 0;
+  Real compact_radius = 0, t_fall = 0, ke_ref = 0;
+  std::string stop = "steps";
+  double wall_before = 0;  // wall time of this stage before the last restart [s]
 };
 
 class Simulation {
@@ -22,8 +41,13 @@ class Simulation {
   explicit Simulation(Scene scene, RunOptions opt = {});
   ~Simulation();
 
-  /// Runs every stage; the record holds the time series and snapshots.
+  /// Runs every stage (or the rest of them after resume()); the record holds the time
+  /// series and snapshots.
   RunRecord run();
+  /// Restores the state of a checkpoint written by a run of the same scene and solver build;
+  /// throws CheckpointError (with the reason) otherwise.
+  void resume(const std::string& checkpoint);
+  long checkpoints_written() const { return checkpoints_written_; }
 
   System& system() { return sys_; }
   EngineBase& engine() { return *engine_; }
@@ -40,7 +64,13 @@ class Simulation {
   void load_file(const std::string& path);
 
  private:
-  void run_stage(const StageSpec& st, RunRecord& rec);
+  bool begin_stage(const StageSpec& st, RunRecord& rec);  // false: nothing to step (bond)
+  void loop_stage(const StageSpec& st, RunRecord& rec);
+  void end_stage(const StageSpec& st, RunRecord& rec);
+  void maybe_checkpoint(RunRecord& rec);
+  void write_checkpoint(RunRecord& rec);
+  template <class A>
+  void state(A& a, RunRecord& rec);
   void sample(StageRecord& r, const Observables& o);
   std::vector<std::string> columns() const;
   Real strain() const;
@@ -62,6 +92,13 @@ class Simulation {
   long stage_step0_ = 0;
   // unconfined compression: compact height and cross-section when it starts (0 = none yet)
   Real h0_ = 0, area0_ = 0;
+  StageRun cur_;
+  RunRecord rec_;
+  std::string started_;
+  double wall_prior_ = 0;  // wall time of the run before the last restart [s]
+  long resumes_ = 0, checkpoints_written_ = 0, last_ckpt_step_ = 0, resumed_at_step_ = 0;
+  double last_ckpt_wall_ = 0;
+  std::string resumed_from_, resumed_stage_;
 };
 
 }  // namespace dem
