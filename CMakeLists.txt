@@ -17,6 +17,8 @@ find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(yaml-cpp REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 
 # -ffp-contract=off: the vectorised body and the scalar tail of a loop must round
 # identically, otherwise the bits depend on where a thread's chunk starts.
@@ -42,7 +44,8 @@ target_compile_definitions(demcore PUBLIC
   DEM_COMPILER="${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}"
   DEM_FLAGS="${DEM_FLAGS_STR}"
   DEM_VERSION="${PROJECT_VERSION}")
-target_link_libraries(demcore PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX hdf5::hdf5 yaml-cpp fmt::fmt)
+target_link_libraries(demcore PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX hdf5::hdf5 yaml-cpp fmt::fmt
+  nlohmann_json::nlohmann_json OpenSSL::Crypto)
 
 add_executable(dem solver/app/main.cpp)
 target_link_libraries(dem PRIVATE demcore CLI11::CLI11)

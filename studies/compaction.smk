@@ -1,4 +1,5 @@
-# Stages 1-3 of one case: fill the die, compact to the case's packing, unload.
+# One case: fill the die, compact to the case's packing, unload, remove the die and relax, bond,
+# and crush the compact in unconfined compression.
 
 rule scene:
     output:
@@ -20,11 +21,15 @@ rule run_case:
         scene=f"{RESULTS}/{{profile}}/case{{case}}/scene.yaml",
         solver="build/dem",
     output:
-        f"{RESULTS}/{{profile}}/case{{case}}/run.h5",
+        run=f"{RESULTS}/{{profile}}/case{{case}}/run.h5",
+        manifest=f"{RESULTS}/{{profile}}/case{{case}}/run.manifest.json",
     threads: run_threads
     log:
         f"{RESULTS}/{{profile}}/case{{case}}/run.log",
     conda:
         "../envs/build.yaml"
     shell:
-        "{input.solver} run {input.scene} -o {output} --threads {threads} --quiet > {log} 2>&1"
+        # --resume: a job interrupted after a checkpoint (scene key checkpoint.every_seconds)
+        # continues from it when rerun; the checkpoint is not an output, so Snakemake keeps it.
+        "{input.solver} run {input.scene} -o {output.run} --threads {threads} --quiet --resume "
+        "> {log} 2>&1"

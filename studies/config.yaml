@@ -57,6 +57,8 @@ scene:
     skin: 12.5e-6
   output:
     every: 200
+  checkpoint:
+    every_seconds: 300            # a killed or interrupted run resumes from here when rerun
 
 # The stages in the order they run; keys as in the scene file's stage entries.
 stages:

@@ -8,7 +8,9 @@
 
 #include <fmt/format.h>
 
+#include "io/manifest.hpp"
 #include "io/run_record.hpp"
+#include "io/xdmf.hpp"
 #include "revision.hpp"
 #include "scene/schema.hpp"
 #include "stages/simulation.hpp"
@@ -103,7 +105,10 @@ int main(int argc, char** argv) {
       if (!quiet) fmt::print(stderr, "dem: resuming from {}\n", ckpt_path);
     }
     dem::RunRecord rec = sim.run();
+    rec.str_attrs["scene_sha256"] = dem::sha256_hex(scene.text);
     dem::write_run_hdf5(rec, out_path);
+    dem::write_xdmf(rec, out_path);
+    dem::write_manifest(rec, out_path);
     if (!ckpt_path.empty()) {  // the run is complete: its checkpoint is stale
       std::error_code ec;
       std::filesystem::remove(ckpt_path, ec);

@@ -57,6 +57,11 @@ void write(hid_t loc, const std::string& name, const std::vector<Vec3>& v) {
   write_raw(loc, name, H5T_NATIVE_DOUBLE, 2, d, flat.data());
 }
 
+void write_pairs(hid_t loc, const std::string& name, const std::vector<std::int64_t>& flat) {
+  const hsize_t d[2] = {flat.size() / 2, 2};
+  write_raw(loc, name, H5T_NATIVE_INT64, 2, d, flat.data());
+}
+
 void attr(hid_t loc, const std::string& name, const std::string& value) {
   Handle type(check(H5Tcopy(H5T_C_S1), "string type"), H5Tclose);
   check(H5Tset_size(type.id(), value.empty() ? 1 : value.size()), "string size", 0);

@@ -34,6 +34,7 @@ Handle create_group(hid_t loc, const std::string& name);
 void write(hid_t loc, const std::string& name, const std::vector<double>& v);
 void write(hid_t loc, const std::string& name, const std::vector<std::int64_t>& v);
 void write(hid_t loc, const std::string& name, const std::vector<Vec3>& v);  // N x 3
+void write_pairs(hid_t loc, const std::string& name, const std::vector<std::int64_t>& flat);  // M x 2
 void attr(hid_t loc, const std::string& name, const std::string& value);
 void attr(hid_t loc, const std::string& name, double value);
 

@@ -2,6 +2,7 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <unordered_map>
 
 #include <fmt/format.h>
 
@@ -53,6 +54,19 @@ void write_contents(const RunRecord& run, hid_t file) {
       ft.push_back(r.ft);
       ov.push_back(r.overlap);
     }
+    // row indices of particle-particle contacts into the snapshot's arrays (ParaView lines)
+    std::unordered_map<std::int64_t, std::int64_t> row;
+    for (std::size_t k = 0; k < sn.id.size(); ++k) row[sn.id[k]] = std::int64_t(k);
+    std::vector<std::int64_t> pair_index;
+    std::vector<double> pair_fn;
+    for (const auto& r : sn.contacts)
+      if (r.j >= 0) {
+        pair_index.push_back(row.at(r.i));
+        pair_index.push_back(row.at(r.j));
+        pair_fn.push_back(r.fn);
+      }
+    h5::write_pairs(c.id(), "pair_index", pair_index);
+    h5::write(c.id(), "pair_fn", pair_fn);
     h5::attr(c.id(), "wall_ids", "j < 0 is a wall: -1 lower punch, -2 upper punch, -3 die");
     h5::write(c.id(), "i", ci);
     h5::write(c.id(), "j", cj);
@@ -119,6 +133,14 @@ void write_contents(const RunRecord& run, hid_t file) {
     h5::write(g.id(), "fs", fs);
     h5::write(g.id(), "mt", mt);
     h5::write(g.id(), "mb", mb);
+    std::unordered_map<std::int64_t, std::int64_t> row;
+    for (std::size_t k = 0; k < sn.id.size(); ++k) row[sn.id[k]] = std::int64_t(k);
+    std::vector<std::int64_t> pair_index;
+    for (const auto& b : sn.bonds) {
+      pair_index.push_back(row.at(b.i));
+      pair_index.push_back(row.at(b.j));
+    }
+    h5::write_pairs(g.id(), "pair_index", pair_index);
     h5::Handle sg(H5Gopen2(snaps.id(), sn.label.c_str(), H5P_DEFAULT), H5Gclose);
     h5::write(sg.id(), "broken_bonds", sn.broken);
   }
