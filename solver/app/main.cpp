@@ -37,6 +37,12 @@ int main(int argc, char** argv) {
   run->add_option("--checkpoint", ckpt_path,
                   "Checkpoint file (default OUTPUT.ckpt.h5 when the scene's checkpoint section "
                   "sets an interval)");
+  std::string save_state, start_from;
+  run->add_option("--save-state", save_state,
+                  "Write the end state to this file, for runs that continue it (--start-from)");
+  run->add_option("--start-from", start_from,
+                  "Continue the end state of another run (--save-state) whose scene has the same "
+                  "physics and first stages; this scene's later stages (and its bonds) follow");
   run->add_flag("--resume", resume,
                 "Continue from the checkpoint if there is one (same scene and solver build), "
                 "else start; the result has the same bits as an uninterrupted run");
@@ -99,7 +105,9 @@ int main(int argc, char** argv) {
     if (resume && ckpt_path.empty())
       throw std::runtime_error("--resume needs a checkpoint: give --checkpoint or set the scene's "
                                "checkpoint.every_steps / every_seconds");
+    opt.save_state = save_state;
     dem::Simulation sim(scene, opt);
+    if (!start_from.empty() && !(resume && std::filesystem::exists(ckpt_path))) sim.start_from(start_from);
     if (resume && std::filesystem::exists(ckpt_path)) {
       sim.resume(ckpt_path);
       if (!quiet) fmt::print(stderr, "dem: resuming from {}\n", ckpt_path);

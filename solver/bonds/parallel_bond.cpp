@@ -69,25 +69,31 @@ void BondSet::apply(Particles& p, Real dt, Real time, long step, Real top_z) {
   for (std::size_t k = 0; k < nb; ++k) {
     if (state_[k] != BreakMode::Intact) continue;
     const Index i = a_[k], j = b_[k];
+    // End-of-step axis, and the mid-step axis: positions moved by v dt over the step (velocity
+    // Verlet's drift), so the axis at mid-step is d - dt/2 (v_j - v_i). The increments are
+    // taken in the mid-step frame, between two half turns of the stored vectors: a centred
+    // update that keeps the loads of a rigidly turning bond and creates no energy in a spin.
     const Vec3 d = p.x[j] - p.x[i];
     const Real len = d.norm();
     const Vec3 n = d / len;
-    // carry the stored shear force and bending moment with the bond's plane: turn them
-    // with n, then spin them about n by the pair's mean spin over the step
-    Vec3 fs = detail::rotate_into_plane(fs_[k], n);
-    Vec3 mb = detail::rotate_into_plane(mb_[k], n);
-    const Real phi = 0.5 * (p.w[i] + p.w[j]).dot(n) * dt;
-    if (phi != 0) {
-      const Real c = std::cos(phi), s = std::sin(phi);
-      fs = c * fs + s * n.cross(fs);
-      mb = c * mb + s * n.cross(mb);
+    const Vec3 dm = d - (0.5 * dt) * (p.v[j] - p.v[i]);
+    const Real len_m = dm.norm();
+    const Vec3 nm = dm / len_m;
+    Vec3 fs = detail::rotate_into_plane(fs_[k], nm);
+    Vec3 mb = detail::rotate_into_plane(mb_[k], nm);
+    const Real half = 0.25 * (p.w[i] + p.w[j]).dot(nm) * dt;  // half the mean spin angle
+    const Real c = std::cos(half), sn = std::sin(half);
+    auto spin = [&](Vec3& v) { v = c * v + sn * nm.cross(v); };
+    if (half != 0) {
+      spin(fs);
+      spin(mb);
     }
-    const Vec3 vrel = p.v[i] - p.v[j] + (p.w[i] + p.w[j]).cross(0.5 * len * n);
-    const Real vn = vrel.dot(n);
-    const Vec3 vs = vrel - vn * n;
+    const Vec3 vrel = p.v[i] - p.v[j] + (p.w[i] + p.w[j]).cross(0.5 * len_m * nm);
+    const Real vn = vrel.dot(nm);
+    const Vec3 vs = vrel - vn * nm;
     const Vec3 wrel = p.w[i] - p.w[j];
-    const Real wn = wrel.dot(n);
-    const Vec3 wt = wrel - wn * n;
+    const Real wn = wrel.dot(nm);
+    const Vec3 wt = wrel - wn * nm;
     const Real r = rb_[k], r2 = r * r;
     const Real area = kPi * r2, inertia = 0.25 * kPi * r2 * r2, polar = 2 * inertia;
     const Real kn = yb / l0_[k], kt = kn / psi;
@@ -95,6 +101,12 @@ void BondSet::apply(Particles& p, Real dt, Real time, long step, Real top_z) {
     fs -= kt * area * vs * dt;
     const Real mt = mt_[k] - kt * polar * wn * dt;
     mb -= kn * inertia * wt * dt;
+    if (half != 0) {
+      spin(fs);
+      spin(mb);
+    }
+    fs = detail::rotate_into_plane(fs, n);
+    mb = detail::rotate_into_plane(mb, n);
     const Real sigma = -fn / area + mb.norm() * r / inertia;
     const Real shear = fs.norm() / area + std::abs(mt) * r / polar;
     if (sigma >= sb || shear >= sb) {

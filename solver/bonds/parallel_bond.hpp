@@ -10,7 +10,9 @@
 // bond centre, v_s its part perpendicular to n, w_rel = w_i - w_j, w_t its part
 // perpendicular to n, and n the unit vector from i to j. F_s and M_b are carried with the
 // bond's plane each step: turned with n (projected and rescaled) and spun about n by the
-// pair's mean spin. k_n = Y_b / L_0 (L_0 = centre distance at creation), k_t = k_n / psi,
+// pair's mean spin. The update is centred: the increments are taken in the mid-step frame
+// (axis at x - v dt/2), between two half spins, then carried into the end-of-step plane, so a
+// rigidly turning or spinning bond keeps its loads and its energy. k_n = Y_b / L_0 (L_0 = centre distance at creation), k_t = k_n / psi,
 // A = pi R_b^2, I = pi R_b^4 / 4, J = pi R_b^4 / 2.
 // On i: force -F_n n + F_s, moment M_t + M_b + (L/2) n x F_s; on j: force F_n n - F_s,
 // moment -(M_t + M_b) + (L/2) n x F_s.

@@ -320,6 +320,10 @@ class Engine final : public EngineBase {
       if (active_[k]) old.emplace_back(key(p.id[list_.i[k]], p.id[list_.j[k]]), Index(k));
     std::sort(old.begin(), old.end());
     std::vector<History> old_hist = std::move(hist_);
+    for (int w = 0; w < Walls::kCount; ++w) {  // sized by prime(); also before it
+      wall_hist_[w].resize(p.size());
+      wall_active_[w].resize(p.size(), 0);
+    }
     const std::vector<Index> order = verlet_.build(p, list_);
     if (bonds_) bonds_->remap(order);
     for (int w = 0; w < Walls::kCount; ++w) {

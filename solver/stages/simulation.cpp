@@ -16,6 +16,7 @@
 #include <unordered_map>
 
 #include <fmt/format.h>
+#include <yaml-cpp/yaml.h>
 
 #include "contact/law_select.hpp"
 #include "core/rng.hpp"
@@ -686,7 +687,9 @@ void Simulation::write_checkpoint(RunRecord& rec) {
       h5::attr(f.id(), "format", kCheckpointFormat);
       h5::attr(f.id(), "solver_build", build_id());
       h5::attr(f.id(), "scene", scene_.text);
-      h5::attr(f.id(), "stage", scene_.stages[cur_.index].name);
+      h5::attr(f.id(), "stage", cur_.index < scene_.stages.size() ? scene_.stages[cur_.index].name
+                                                                   : std::string("(all done)"));
+      h5::attr(f.id(), "stages_done", double(cur_.index));
       h5::attr(f.id(), "step", double(sys_.step));
       h5::attr(f.id(), "time", sys_.time);
       h5::attr(f.id(), "written", iso_now());
@@ -705,7 +708,56 @@ void Simulation::write_checkpoint(RunRecord& rec) {
   ++checkpoints_written_;
 }
 
-void Simulation::resume(const std::string& path) {
+namespace {
+/// The scene as far as a saved state fixes it: everything but the bonds, checkpoint and output
+/// sections, with the first `stages` stages. Emitted YAML of the parsed node, so that formatting
+/// and comments do not matter.
+std::string scene_prefix(const std::string& text, std::size_t stages) {
+  YAML::Node n = YAML::Load(text);
+  YAML::Node out;
+  for (auto it = n.begin(); it != n.end(); ++it) {
+    const std::string key = it->first.as<std::string>();
+    if (key == "bonds" || key == "checkpoint" || key == "output" || key == "stages") continue;
+    out[key] = it->second;
+  }
+  YAML::Node st = n["stages"];
+  for (std::size_t k = 0; k < stages && st && k < st.size(); ++k) out["stages"].push_back(st[k]);
+  YAML::Emitter e;
+  e << out;
+  return e.c_str();
+}
+}  // namespace
+
+void Simulation::start_from(const std::string& path) {
+  resume(path, true);
+  const std::size_t done = cur_.index;
+  if (cur_.begun || done == 0)
+    throw CheckpointError(fmt::format("{}: not a state saved at the end of a run (--save-state)", path));
+  if (done >= scene_.stages.size())
+    throw CheckpointError(fmt::format("{}: the saved run did all {} stages of {}; nothing is left to run",
+                                      path, done, scene_.source));
+  if (scene_prefix(saved_scene_, done) != scene_prefix(scene_.text, done))
+    throw CheckpointError(fmt::format(
+        "{}: the state comes from a scene whose first {} stages or physics differ from {} (only "
+        "bonds, checkpoint and output settings and the later stages may differ)",
+        path, done, scene_.source));
+  for (std::size_t k = 0; k < done; ++k)
+    if (scene_.stages[k].type == "bond")
+      throw CheckpointError(fmt::format("{}: the saved run made its bonds already", path));
+  started_from_ = path;
+  started_from_sha_ = saved_scene_sha_;
+  resumes_ = 0;
+  resumed_from_.clear();
+}
+
+void Simulation::save_state(const std::string& path) {
+  const std::string keep = opt_.checkpoint_path;
+  opt_.checkpoint_path = path;
+  write_checkpoint(rec_);
+  opt_.checkpoint_path = keep;
+}
+
+void Simulation::resume(const std::string& path, bool continuation) {
   std::string bytes, crc, scene_text, build, stage;
   {
     H5E_auto2_t func;
@@ -735,11 +787,12 @@ void Simulation::resume(const std::string& path) {
     throw CheckpointError(fmt::format("{}: written by another solver build ({}); this one is {}. "
                                       "Rerun from the scene, or resume with the solver that wrote it",
                                       path, build, build_id()));
-  if (scene_text != scene_.text)
+  if (!continuation && scene_text != scene_.text)
     throw CheckpointError(fmt::format("{}: made from another scene (the scene text differs from {}); "
                                       "remove the checkpoint to start over", path, scene_.source));
   if (fmt::format("{:08x}", crc32(bytes)) != crc)
     throw CheckpointError(fmt::format("{}: corrupt checkpoint (state checksum mismatch)", path));
+  saved_scene_ = scene_text;
   ArchiveIn a(bytes);
   state(a, rec_);
   engine_->load(a, scene_.bond);
@@ -776,6 +829,7 @@ RunRecord Simulation::run() {
     cur_ = StageRun{};
     cur_.index = next;
   }
+  if (!opt_.save_state.empty()) save_state(opt_.save_state);
   const double wall = wall_prior_ + (now_s() - wall_start_);
   rec.str_attrs = {{"scene", scene_.text},
                    {"scene_file", scene_.source},
@@ -802,6 +856,10 @@ RunRecord Simulation::run() {
                    {"die_diameter", scene_.die_diameter},
                    {"resumed", double(resumes_)},
                    {"checkpoints_written", double(checkpoints_written_)}};
+  if (!started_from_.empty()) {
+    rec.str_attrs["started_from_state"] = started_from_;
+    rec.str_attrs["started_from_scene"] = saved_scene_;
+  }
   if (resumes_ > 0) {
     rec.str_attrs["resumed_from"] = resumed_from_;
     rec.str_attrs["resumed_stage"] = resumed_stage_;

@@ -16,6 +16,7 @@ struct RunOptions {
   bool progress = false;  // progress line on stderr
   std::string command_line;
   std::string checkpoint_path;  // empty: no checkpoints
+  std::string save_state;       // write the end state here (for another run's start_from)
 };
 
 /// The progress of the current stage: enough to continue it after a restart.
@@ -46,7 +47,12 @@ class Simulation {
   RunRecord run();
   /// Restores the state of a checkpoint written by a run of the same scene and solver build;
   /// throws CheckpointError (with the reason) otherwise.
-  void resume(const std::string& checkpoint);
+  void resume(const std::string& checkpoint, bool continuation = false);
+  /// Continues from a state saved at the end of another run (save_state) whose scene has the
+  /// same physics and the same first stages; this scene's further stages (and bonds) follow.
+  void start_from(const std::string& state);
+  /// Writes the whole state now (RunOptions::save_state: at the end of run(), for start_from).
+  void save_state(const std::string& path);
   long checkpoints_written() const { return checkpoints_written_; }
 
   System& system() { return sys_; }
@@ -99,6 +105,7 @@ class Simulation {
   long resumes_ = 0, checkpoints_written_ = 0, last_ckpt_step_ = 0, resumed_at_step_ = 0;
   double last_ckpt_wall_ = 0;
   std::string resumed_from_, resumed_stage_;
+  std::string saved_scene_, saved_scene_sha_, started_from_, started_from_sha_;
 };
 
 }  // namespace dem
