@@ -81,6 +81,12 @@ def leftovers(directory):
     return sorted(p.name for p in directory.iterdir() if p.name != "scene.yaml")
 
 
+def finished(name):
+    """A completed run NAME.h5 leaves the run file, its manifest and its XDMF sidecar."""
+    stem = name[: -len(".h5")]
+    return sorted([name, stem + ".manifest.json", stem + ".xmf"])
+
+
 def text_attr(value):
     return value.decode() if isinstance(value, (bytes, np.bytes_)) else str(value)
 
@@ -89,7 +95,7 @@ def text_attr(value):
 def test_fraction_at_the_limit_runs_to_target(dem, tmp_path, fraction):
     proc, _, out = dem_run(dem, tmp_path, scene_text(fraction))
     assert proc.returncode == 0, f"exit {proc.returncode}\n{proc.stdout}\n{proc.stderr}"
-    assert leftovers(tmp_path) == ["out.h5"]
+    assert leftovers(tmp_path) == finished("out.h5")
     with h5py.File(out, "r") as f:
         g = f["timeseries/compact"]
         assert text_attr(g.attrs["stop_reason"]) == "target_packing"

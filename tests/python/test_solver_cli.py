@@ -81,6 +81,15 @@ def leftovers(directory, keep=("scene.yaml",)):
     return sorted(p.name for p in directory.iterdir() if p.name not in keep)
 
 
+def finished(*runs):
+    """The files a completed run NAME.h5 leaves: the run file, its manifest and its XDMF."""
+    out = []
+    for r in runs:
+        stem = r[: -len(".h5")]
+        out += [r, stem + ".manifest.json", stem + ".xmf"]
+    return sorted(out)
+
+
 def attr_text(value):
     return value.decode() if isinstance(value, (bytes, np.bytes_)) else str(value)
 
@@ -278,14 +287,14 @@ def test_provenance_attributes(runs):
 
 
 def test_successful_run_leaves_no_temp_files(runs, dem, tmp_path):
-    assert leftovers(runs["t1"]["dir"]) == sorted(f"{key}.h5" for key in runs)
+    assert leftovers(runs["t1"]["dir"]) == finished(*(f"{key}.h5" for key in runs))
     # over an existing file: replaced, still no temp file
     out = tmp_path / "out.h5"
     out.write_bytes(b"old contents")
     proc, _, _ = dem_run(dem, tmp_path, FAST_SCENE)
     assert proc.returncode == 0, proc.stderr
     assert h5py.is_hdf5(out)
-    assert leftovers(tmp_path) == ["out.h5"]
+    assert leftovers(tmp_path) == finished("out.h5")
 
 
 # ---- atomic output -------------------------------------------------------------------------
