@@ -8,6 +8,7 @@ PY = sys.executable
 include: "studies/common.smk"
 include: "solver/solver.smk"
 include: "studies/compaction.smk"
+include: "studies/sweeps.smk"
 include: "figures/figures.smk"
 
 
@@ -22,3 +23,4 @@ rule all:
         figure_file(PROFILE, "fig09_bond_angles.pdf"),
         table_file(PROFILE, "compaction.csv"),
         table_file(PROFILE, "strength.csv"),
+        [table_file(PROFILE, f"sweep_{s}.csv") for s in SWEEPS_IN_ALL],

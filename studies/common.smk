@@ -53,3 +53,58 @@ def run_threads(wildcards):
 
 def table_file(profile, name):
     return f"{RESULTS}/{profile}/tables/{name}"
+
+
+# ---- sweeps ----------------------------------------------------------------------------------
+
+SWEEPS = config.get("sweeps", {}) or {}
+SWEEPS_IN_ALL = [str(x) for x in config.get("sweeps_in_all", [])]
+for _s in SWEEPS_IN_ALL:
+    if _s not in SWEEPS:
+        raise ValueError(f"sweeps_in_all names sweep {_s!r}, which `sweeps` does not define")
+for _name, _sw in SWEEPS.items():
+    if str(_sw.get("case")) not in CASES:
+        raise ValueError(f"sweep {_name!r}: case {_sw.get('case')!r} is not in `cases`")
+    if not _sw.get("key") or not _sw.get("values"):
+        raise ValueError(f"sweep {_name!r} needs `key` (a path like [bonds, strength]) and `values`")
+
+
+def point_name(value):
+    """Directory name of a sweep point: its value, %g."""
+    return format(float(value), "g")
+
+
+def sweep_points(sweep):
+    return [point_name(v) for v in SWEEPS[sweep]["values"]]
+
+
+def sweep_value(wildcards):
+    for v in SWEEPS[wildcards.sweep]["values"]:
+        if point_name(v) == wildcards.point:
+            return v
+    raise ValueError(f"sweep {wildcards.sweep}: no point {wildcards.point}")
+
+
+def sweep_case(wildcards):
+    return CASES[str(SWEEPS[wildcards.sweep]["case"])]
+
+
+def sweep_sets(wildcards):
+    return [(list(SWEEPS[wildcards.sweep]["key"]), sweep_value(wildcards))]
+
+
+def sweep_state(wildcards):
+    case = str(SWEEPS[wildcards.sweep]["case"])
+    return f"{RESULTS}/{wildcards.profile}/compacted/case{case}/state.h5"
+
+
+def sweep_run_files(profile, sweep):
+    return [f"{RESULTS}/{profile}/sweeps/{sweep}/{p}/run.h5" for p in sweep_points(sweep)]
+
+
+def sweep_runs(wildcards):
+    return sweep_run_files(wildcards.profile, wildcards.sweep)
+
+
+def all_sweep_runs(wildcards):
+    return [f for s in SWEEPS_IN_ALL for f in sweep_run_files(wildcards.profile, s)]

@@ -8,6 +8,7 @@ rule scene:
         base=scene_base,
         profile=profile_settings,
         case=case_settings,
+        what=lambda wc: f"profile {wc.profile}, case {wc.case}",
     log:
         f"{RESULTS}/{{profile}}/case{{case}}/scene.log",
     conda:

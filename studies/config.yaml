@@ -16,6 +16,23 @@ cases:
 # Cases the default targets cover: the paper's full set.
 cases_in_all: [1, 2, 3]
 
+# Sweeps over bond parameters (Figs. 10, 11). Each runs its case's fill, compaction, unloading
+# and relaxation once (a run that saves its end state) and every point continues that state with
+# its own bonds and unconfined compression: a bond sweep never recompacts. `key` is the path of
+# the scene key the sweep sets; `values` the points (their directory names: the values, %g).
+sweeps:
+  lambda:
+    case: 1
+    key: [bonds, radius_multiplier]
+    values: [0.4, 0.55, 0.68, 0.85, 1.0]
+  sigma_b:
+    case: 1
+    key: [bonds, strength]
+    values: [5.0e+6, 10.0e+6, 15.0e+6, 20.0e+6, 25.0e+6]
+
+# Sweeps the default targets cover.
+sweeps_in_all: [lambda, sigma_b]
+
 # Everything a profile does not override: Table 1 of the paper, SI units.
 scene:
   seed: 1

@@ -42,20 +42,39 @@ def check_numbers(node, where="scene"):
         )
 
 
-def build_scene(base, profile, case):
+# The stages a saved compaction state covers: everything before the bonds are made.
+PREFIX_STAGES = ("fill", "compact", "unload", "relax")
+
+
+def set_key(scene, path, value):
+    """scene[path[0]][path[1]]... = value, creating sections as needed."""
+    node = scene
+    for key in path[:-1]:
+        node = node.setdefault(key, {})
+    node[path[-1]] = value
+
+
+def build_scene(base, profile, case, prefix=False, sets=()):
     """base: {'scene', 'stages'} of the config; profile: one entry of `profiles`;
-    case: one row of `cases` (target_packing, optionally its own scene/stages overlays)."""
+    case: one row of `cases` (target_packing, optionally its own scene/stages overlays).
+    prefix: only the stages before bonding, without bonds (a run whose end state the points of a
+    sweep continue); sets: (key path, value) pairs applied last (a sweep point)."""
     scene = merge(merge(base["scene"], profile.get("scene")), case.get("scene"))
     stage_settings = merge(merge(base["stages"], profile.get("stages")), case.get("stages"))
     unknown = set(stage_settings) - set(STAGE_ORDER)
     if unknown:
         raise ValueError(f"unknown stage(s) {sorted(unknown)}; known: {list(STAGE_ORDER)}")
     stage_settings["compact"]["target_packing"] = case["target_packing"]
+    order = PREFIX_STAGES if prefix else STAGE_ORDER
     scene["stages"] = [
         {"type": name, **(stage_settings[name] or {})}
-        for name in STAGE_ORDER
+        for name in order
         if name in stage_settings
     ]
+    if prefix:
+        scene.pop("bonds", None)
+    for path, value in sets:
+        set_key(scene, list(path), value)
     check_numbers(scene)
     return scene
 
@@ -93,14 +112,17 @@ def main(argv):
 def run_from_snakemake(sm):
     with open(sm.log[0], "w") as log:
         try:
-            scene = build_scene(sm.params.base, sm.params.profile, sm.params.case)
+            scene = build_scene(
+                sm.params.base,
+                sm.params.profile,
+                sm.params.case,
+                prefix=bool(getattr(sm.params, "prefix", False)),
+                sets=getattr(sm.params, "sets", ()),
+            )
         except Exception as e:
             log.write(f"{type(e).__name__}: {e}\n")
             raise
-        header = (
-            f"generated from studies/config.yaml: profile {sm.wildcards.profile}, "
-            f"case {sm.wildcards.case}"
-        )
+        header = f"generated from studies/config.yaml: {getattr(sm.params, 'what', 'a case')}"
         write_scene(scene, sm.output.scene, header)
         log.write(f"wrote {sm.output.scene}\n")
 
