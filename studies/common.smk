@@ -93,9 +93,21 @@ def sweep_sets(wildcards):
     return [(list(SWEEPS[wildcards.sweep]["key"]), sweep_value(wildcards))]
 
 
+def sweep_reuses_compaction(sweep):
+    """A sweep over bond parameters continues its case's saved compaction; a sweep over anything
+    else (friction, a punch speed, ...) changes the compaction and runs every stage per point."""
+    return list(SWEEPS[sweep]["key"])[0] == "bonds"
+
+
 def sweep_state(wildcards):
+    if not sweep_reuses_compaction(wildcards.sweep):
+        return []
     case = str(SWEEPS[wildcards.sweep]["case"])
     return f"{RESULTS}/{wildcards.profile}/compacted/case{case}/state.h5"
+
+
+def sweep_start(wildcards, input):
+    return f"--start-from {input.state}" if sweep_reuses_compaction(wildcards.sweep) else ""
 
 
 def sweep_run_files(profile, sweep):

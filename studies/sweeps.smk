@@ -1,5 +1,6 @@
-# Bond-parameter sweeps: one compaction per case (a run of the stages before bonding that saves
-# its end state), continued by every sweep point with its own bonds and unconfined compression.
+# Sweeps: a table in config.yaml. A sweep over bond parameters runs one compaction per case (a
+# run of the stages before bonding that saves its end state), continued by every sweep point with
+# its own bonds and unconfined compression; any other sweep runs every stage per point.
 
 wildcard_constraints:
     sweep="[A-Za-z0-9_]+",
@@ -66,13 +67,15 @@ rule sweep_run:
     output:
         run=f"{RESULTS}/{{profile}}/sweeps/{{sweep}}/{{point}}/run.h5",
         manifest=f"{RESULTS}/{{profile}}/sweeps/{{sweep}}/{{point}}/run.manifest.json",
+    params:
+        start=sweep_start,
     threads: run_threads
     log:
         f"{RESULTS}/{{profile}}/sweeps/{{sweep}}/{{point}}/run.log",
     conda:
         "../envs/build.yaml"
     shell:
-        "{input.solver} run {input.scene} -o {output.run} --start-from {input.state} "
+        "{input.solver} run {input.scene} -o {output.run} {params.start} "
         "--threads {threads} --quiet --resume > {log} 2>&1"
 
 

@@ -71,3 +71,29 @@ def test_added_case_row_yields_new_targets(tmp_path):
     for target in ("case4/scene.yaml", "case4/run.h5"):
         assert target in more.stdout, more.stdout
     assert more.stdout.count("rule run_case") == base.stdout.count("rule run_case") + 1
+
+
+def test_added_sweep_table_yields_new_targets(tmp_path):
+    """A sweep is a table: a particle-wall friction sweep (which changes the compaction, so each
+    point runs every stage) and a bond Young's modulus sweep (which continues case 1's saved
+    compaction) each give their scene and run jobs and their table."""
+    extra = tmp_path / "extra.yaml"
+    extra.write_text(yaml.safe_dump({
+        "sweeps": {
+            "wall_friction": {"case": 1, "key": ["contact", "friction_wall"], "values": [0.1, 0.3]},
+            "bond_modulus": {"case": 1, "key": ["bonds", "youngs_modulus"], "values": [1.0e8, 4.0e8]},
+        },
+        "sweeps_in_all": ["wall_friction", "bond_modulus"],
+    }))
+    base = snakemake("-n", "--config", f"results={tmp_path}/r", timeout=300)
+    assert base.returncode == 0, base.stdout + base.stderr
+    more = snakemake("-n", "--configfile", str(extra), "--config", f"results={tmp_path}/r",
+                     timeout=300)
+    assert more.returncode == 0, more.stdout + more.stderr
+    for target in ("sweeps/wall_friction/0.3/run.h5", "sweeps/bond_modulus/4e+08/run.h5",
+                   "tables/sweep_wall_friction.csv", "tables/sweep_bond_modulus.csv"):
+        assert target in more.stdout, target
+    assert "sweep_lambda.csv" not in more.stdout  # the config file's table replaced the default
+    assert more.stdout.count("rule sweep_run") == 4
+    # only the bond sweep continues the saved compaction
+    assert more.stdout.count("rule compacted_state") == 1
