@@ -10,6 +10,7 @@ include: "solver/solver.smk"
 include: "studies/compaction.smk"
 include: "studies/sweeps.smk"
 include: "figures/figures.smk"
+include: "figures/paper.smk"
 
 
 rule all:
@@ -21,6 +22,9 @@ rule all:
         figure_file(PROFILE, "fig07_failure.pdf"),
         figure_file(PROFILE, "fig08_broken_bonds.pdf"),
         figure_file(PROFILE, "fig09_bond_angles.pdf"),
+        figure_file(PROFILE, "fig10_sweep_curves.pdf"),
+        figure_file(PROFILE, "fig11_sweep_strength.pdf"),
+        f"{RESULTS}/{PROFILE}/paper/paper.pdf",
         table_file(PROFILE, "compaction.csv"),
         table_file(PROFILE, "strength.csv"),
         [table_file(PROFILE, f"sweep_{s}.csv") for s in SWEEPS_IN_ALL],

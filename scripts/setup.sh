@@ -13,6 +13,9 @@ packages=(
   hdf5-tools
   paraview python3-paraview
   slurmctld slurmd slurm-client munge
+  # The paper (rule paper): pdflatex, latexmk, and the LaTeX packages paper/paper.tex uses
+  # (geometry, amsmath, graphicx, booktabs, caption, hyperref, lmodern).
+  texlive-latex-base texlive-latex-recommended latexmk lmodern
 )
 
 missing=()

@@ -1,5 +1,8 @@
+import os
+import signal
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pandas as pd
@@ -20,7 +23,9 @@ def snakemake(*args, timeout=1800):
     )
 
 
-FIGURES = ["fig03_compaction", "fig04_density", "fig05_forces"]
+FIGURES = ["fig03_compaction", "fig04_density", "fig05_forces", "fig06_strength",
+           "fig07_failure", "fig08_broken_bonds", "fig09_bond_angles", "fig10_sweep_curves",
+           "fig11_sweep_strength"]
 TABLE_COLUMNS = [
     "case", "target_packing", "packing_reached", "consolidation_pressure_pa",
     "upper_punch_force_n", "inertial_number_max", "energy_ratio_max",
@@ -52,6 +57,19 @@ def test_smoke_profile_end_to_end(dem, tmp_path):
     # A denser compact needs a higher consolidation pressure.
     by_target = table.sort_values("target_packing")
     assert by_target["consolidation_pressure_pa"].is_monotonic_increasing
+
+    strength = pd.read_csv(tmp_path / "smoke" / "tables" / "strength.csv")
+    assert [str(c) for c in strength["case"]] == cases
+    assert np.all(strength["strength_pa"] > 0) and np.all(strength["bonds_created"] > 0)
+    for sweep in config["sweeps_in_all"]:
+        t = pd.read_csv(tmp_path / "smoke" / "tables" / f"sweep_{sweep}.csv")
+        assert sorted(t["value"]) == sorted(float(v) for v in config["sweeps"][sweep]["values"])
+        assert np.all(t["strength_pa"] > 0)
+        assert all(str(s).endswith("state.h5") for s in t["started_from_state"])
+    paper = tmp_path / "smoke" / "paper" / "paper.pdf"
+    assert paper.read_bytes()[:5] == b"%PDF-" and paper.stat().st_size > 100_000
+    for case_dir in (tmp_path / "smoke" / f"case{c}" for c in cases):
+        assert (case_dir / "run.manifest.json").is_file() and (case_dir / "run.xmf").is_file()
 
 
 def test_added_case_row_yields_new_targets(tmp_path):
@@ -93,7 +111,38 @@ def test_added_sweep_table_yields_new_targets(tmp_path):
     for target in ("sweeps/wall_friction/0.3/run.h5", "sweeps/bond_modulus/4e+08/run.h5",
                    "tables/sweep_wall_friction.csv", "tables/sweep_bond_modulus.csv"):
         assert target in more.stdout, target
-    assert "sweep_lambda.csv" not in more.stdout  # the config file's table replaced the default
-    assert more.stdout.count("rule sweep_run") == 4
-    # only the bond sweep continues the saved compaction
-    assert more.stdout.count("rule compacted_state") == 1
+    # four new points (the paper's own sweeps stay: the paper shows them)
+    assert more.stdout.count("rule sweep_run") == base.stdout.count("rule sweep_run") + 4
+    # the bond sweep continues case 1's one saved compaction; the friction sweep needs none
+    assert more.stdout.count("rule compacted_state") == base.stdout.count("rule compacted_state") == 1
+
+
+def test_interrupted_run_resumes_when_rerun(dem, tmp_path):
+    """A case run killed (with Snakemake) after a checkpoint continues from it when Snakemake is
+    run again, instead of starting over."""
+    extra = tmp_path / "checkpoint.yaml"
+    extra.write_text(yaml.safe_dump({"scene": {"checkpoint": {"every_steps": 5000}}}))
+    results = tmp_path / "r"
+    target = results / "smoke" / "case3" / "run.h5"
+    ckpt = target.with_name("run.h5.ckpt.h5")
+    args = [sys.executable, "-m", "snakemake", "-j1", "--nolock", "--configfile", str(extra),
+            "--config", f"results={results}", "--", str(target)]
+    first = subprocess.Popen(args, cwd=REPO, env=tool_env(), start_new_session=True,
+                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    t0 = time.monotonic()
+    try:
+        while not ckpt.exists() and first.poll() is None and time.monotonic() - t0 < 600:
+            time.sleep(0.05)
+    finally:
+        os.killpg(first.pid, signal.SIGKILL)  # Snakemake and the solver it runs
+        first.wait()
+    assert ckpt.exists() and not target.exists()
+    again = subprocess.run(args, cwd=REPO, env=tool_env(), capture_output=True, text=True,
+                           timeout=900)
+    assert again.returncode == 0, again.stderr[-3000:]
+    import h5py  # noqa: PLC0415
+
+    with h5py.File(target) as f:
+        assert f.attrs["resumed"] == 1
+        assert f.attrs["resumed_at_step"] >= 5000
+    assert not ckpt.exists()  # the finished run removed it
