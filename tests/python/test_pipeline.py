@@ -71,6 +71,21 @@ def test_smoke_profile_end_to_end(dem, tmp_path):
     for case_dir in (tmp_path / "smoke" / f"case{c}" for c in cases):
         assert (case_dir / "run.manifest.json").is_file() and (case_dir / "run.xmf").is_file()
 
+    # Up to date; a change to one figure script reruns that figure and the paper, nothing else.
+    again = snakemake("-n", "--config", "profile=smoke", f"results={tmp_path}", timeout=300)
+    assert again.returncode == 0 and "Nothing to be done" in again.stdout + again.stderr, again.stderr
+    script = REPO / "figures" / "fig08_broken_bonds.py"
+    original = script.read_bytes()
+    try:
+        script.write_bytes(original + b"\n# an edit\n")
+        edited = snakemake("-n", "--config", "profile=smoke", f"results={tmp_path}", timeout=300)
+    finally:
+        script.write_bytes(original)
+    assert edited.returncode == 0, edited.stderr
+    rules = {line.split()[1].rstrip(":") for line in edited.stdout.splitlines()
+             if line.startswith(("rule ", "localrule "))}
+    assert rules - {"all"} == {"fig08", "paper"}, rules
+
 
 def test_added_case_row_yields_new_targets(tmp_path):
     """The README's worked example: a particle-wall friction case added as one table row
