@@ -11,7 +11,8 @@ namespace dem {
 struct Series {
   std::vector<std::string> names;
   std::vector<std::vector<double>> cols;
-  explicit Series(std::vector<std::string> n = {}) : names(std::move(n)), cols(names.size()) {}
+  Series() = default;
+  explicit Series(std::vector<std::string> n) : names(std::move(n)), cols(names.size()) {}
   void push(const std::vector<double>& row) {
     for (std::size_t k = 0; k < cols.size(); ++k) cols[k].push_back(row[k]);
   }
