@@ -81,34 +81,36 @@ def summarise(run):
     return row
 
 
-def table(runs):
-    return pd.DataFrame([summarise(r) for r in runs])
+def table(runs, row=summarise):
+    return pd.DataFrame([row(r) for r in runs])
 
 
-def write(out_csv, runs):
+def write(out_csv, runs, row=summarise):
+    """One row per run (row: a summarise function of a Run) to out_csv; shared by the per-case
+    tables (this one, summarise_strength.py)."""
     out = Path(out_csv)
     out.parent.mkdir(parents=True, exist_ok=True)
-    t = table(runs)
+    t = table(runs, row)
     t.to_csv(out, index=False, float_format="%.6g")
     return out, t
 
 
-def main(argv):
+def main(argv, row=summarise, doc=__doc__):
     if len(argv) < 2:
-        sys.exit(__doc__)
+        sys.exit(doc)
     runs = [Run(p) for p in argv[1:]]
     for i, run in enumerate(runs, start=1):
         if run.case is None:
             run.case = str(i)
-    out, t = write(argv[0], runs)
+    out, t = write(argv[0], runs, row)
     print(t.to_string(index=False))
     print(out)
 
 
-def run_from_snakemake(sm):
+def run_from_snakemake(sm, row=summarise):
     with open(sm.log[0], "w") as log:
         runs = [Run(p, case=c) for p, c in zip(sm.input, sm.params.cases)]
-        out, t = write(sm.output.csv, runs)
+        out, t = write(sm.output.csv, runs, row)
         log.write(t.to_string(index=False) + "\n")
         log.write(f"wrote {out}\n")
 

@@ -33,8 +33,10 @@ if "snakemake" in globals():
 else:
     _HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(_HERE.parent / "figures"))
+sys.path.insert(0, str(_HERE))
 
-from runs import Run, _text  # noqa: E402
+import summarise_compaction  # noqa: E402 (its per-case table plumbing)
+from runs import _text  # noqa: E402
 
 
 def _breaks(path):
@@ -87,35 +89,7 @@ def summarise(run):
     return row
 
 
-def write(out_csv, runs):
-    out = Path(out_csv)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    t = pd.DataFrame([summarise(r) for r in runs])
-    t.to_csv(out, index=False, float_format="%.6g")
-    return out, t
-
-
-def main(argv):
-    if len(argv) < 2:
-        sys.exit(__doc__)
-    runs = [Run(p) for p in argv[1:]]
-    for i, run in enumerate(runs, start=1):
-        if run.case is None:
-            run.case = str(i)
-    out, t = write(argv[0], runs)
-    print(t.to_string(index=False))
-    print(out)
-
-
-def run_from_snakemake(sm):
-    with open(sm.log[0], "w") as log:
-        runs = [Run(p, case=c) for p, c in zip(sm.input, sm.params.cases)]
-        out, t = write(sm.output.csv, runs)
-        log.write(t.to_string(index=False) + "\n")
-        log.write(f"wrote {out}\n")
-
-
 if "snakemake" in globals():
-    run_from_snakemake(snakemake)  # noqa: F821 (injected by Snakemake's script directive)
+    summarise_compaction.run_from_snakemake(snakemake, row=summarise)  # noqa: F821
 elif __name__ == "__main__":
-    main(sys.argv[1:])
+    summarise_compaction.main(sys.argv[1:], row=summarise, doc=__doc__)
