@@ -9,6 +9,7 @@ include: "studies/common.smk"
 include: "solver/solver.smk"
 include: "studies/compaction.smk"
 include: "studies/sweeps.smk"
+include: "studies/fidelity.smk"
 include: "figures/figures.smk"
 include: "figures/paper.smk"
 

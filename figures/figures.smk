@@ -151,3 +151,19 @@ rule fig09:
         "../envs/python.yaml"
     script:
         "fig09_bond_angles.py"
+
+
+# Fig. 12: the accuracy-cost study (studies/fidelity.smk), error against wall time per control.
+rule fig12:
+    input:
+        errors=f"{RESULTS}/{{profile}}/tables/fidelity.csv",
+    output:
+        pdf=f"{RESULTS}/{{profile}}/figures/fig12_accuracy_cost.pdf",
+        png=f"{RESULTS}/{{profile}}/figures/fig12_accuracy_cost.png",
+        csv=f"{RESULTS}/{{profile}}/figures/fig12_accuracy_cost.csv",
+    log:
+        f"{RESULTS}/{{profile}}/figures/fig12_accuracy_cost.log",
+    conda:
+        "../envs/python.yaml"
+    script:
+        "fig12_accuracy_cost.py"

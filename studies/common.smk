@@ -120,3 +120,94 @@ def sweep_runs(wildcards):
 
 def all_sweep_runs(wildcards):
     return [f for s in SWEEPS_IN_ALL for f in sweep_run_files(wildcards.profile, s)]
+
+
+# ---- accuracy-cost study -----------------------------------------------------------------------
+
+FIDELITY = config.get("fidelity", {}) or {}
+FIDELITY_CONTROLS = FIDELITY.get("controls", {}) or {}
+if "controls_in_study" in FIDELITY:
+    for _c in FIDELITY["controls_in_study"]:
+        if _c not in FIDELITY_CONTROLS:
+            raise ValueError(f"fidelity.controls_in_study names {_c!r}, which `controls` does "
+                             f"not define; defined: {sorted(FIDELITY_CONTROLS)}")
+    FIDELITY_CONTROLS = {c: FIDELITY_CONTROLS[c] for c in FIDELITY["controls_in_study"]}
+FIDELITY_SEEDS = [int(s) for s in FIDELITY.get("seeds", [1])]
+for _name, _c in FIDELITY_CONTROLS.items():
+    _keys = _c.get("keys") or []
+    if not _keys or not _c.get("factors"):
+        raise ValueError(f"fidelity control {_name!r} needs `keys` (scene key paths) and `factors`")
+    for _extra in ("powers", "integer"):
+        if _extra in _c and len(_c[_extra]) != len(_keys):
+            raise ValueError(f"fidelity control {_name!r}: `{_extra}` needs one entry per key")
+    if float(_c.get("reference", 1.0)) not in [float(f) for f in _c["factors"]]:
+        raise ValueError(f"fidelity control {_name!r}: reference {_c.get('reference')!r} "
+                         f"is not one of its factors {_c['factors']}")
+    if _name == "base":
+        raise ValueError("fidelity control name 'base' is reserved (the runs at factor 1)")
+if FIDELITY_CONTROLS and str(FIDELITY.get("case")) not in CASES:
+    raise ValueError(f"fidelity: case {FIDELITY.get('case')!r} is not in `cases`")
+
+
+def fidelity_point(control, factor):
+    """(control, point) of a setting's runs: factor 1 of every control is the profile itself,
+    run once as control `base`."""
+    if float(factor) == 1.0:
+        return "base", point_name(1.0)
+    return control, point_name(factor)
+
+
+def fidelity_settings():
+    """Every (control, factor, seed) of the study, the shared factor-1 runs once per control."""
+    out = []
+    for name, c in FIDELITY_CONTROLS.items():
+        one_seed = {float(f) for f in c.get("one_seed", [])}
+        for f in c["factors"]:
+            seeds = FIDELITY_SEEDS[:1] if float(f) in one_seed else FIDELITY_SEEDS
+            out += [(name, float(f), s) for s in seeds]
+    return out
+
+
+def fidelity_run_path(profile, control, factor, seed):
+    c, p = fidelity_point(control, factor)
+    return f"{RESULTS}/{profile}/fidelity/{c}/{p}/seed{seed}/run.h5"
+
+
+def fidelity_runs(wildcards):
+    """Run files of the study, each once (in the order of fidelity_settings)."""
+    seen = []
+    for c, f, s in fidelity_settings():
+        path = fidelity_run_path(wildcards.profile, c, f, s)
+        if path not in seen:
+            seen.append(path)
+    return seen
+
+
+def fidelity_rows(wildcards):
+    """What each row of the study table is: control, factor, seed and its run file."""
+    return [
+        {"control": c, "factor": f, "seed": s,
+         "run": fidelity_run_path(wildcards.profile, c, f, s),
+         "reference": float(FIDELITY_CONTROLS[c].get("reference", 1.0)),
+         "label": FIDELITY_CONTROLS[c].get("label", c)}
+        for c, f, s in fidelity_settings()
+    ]
+
+
+def fidelity_case(wildcards):
+    return CASES[str(FIDELITY["case"])]
+
+
+def fidelity_sets(wildcards):
+    return [(["seed"], int(wildcards.seed))]
+
+
+def fidelity_scales(wildcards):
+    if wildcards.control == "base":
+        return []
+    c = FIDELITY_CONTROLS[wildcards.control]
+    keys = c["keys"]
+    powers = c.get("powers", [1] * len(keys))
+    integer = c.get("integer", [False] * len(keys))
+    return [{"path": list(k), "factor": float(wildcards.point), "power": float(pw),
+             "integer": bool(it)} for k, pw, it in zip(keys, powers, integer)]

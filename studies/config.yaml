@@ -33,6 +33,49 @@ sweeps:
 # Sweeps the default targets cover.
 sweeps_in_all: [lambda, sigma_b]
 
+# Accuracy-cost study (Fig. 12, tables fidelity*.csv): case `case` of the chosen profile, rerun
+# with one fidelity control changed at a time and everything else as the profile has it. A
+# control's `keys` are scene key paths ([stages, <type>, key] for a stage key); a setting
+# multiplies each by factor**power (the profile's value times the factor), so the same table
+# serves every profile. `reference` is the control's most accurate setting, against which the
+# errors are measured; factor 1 is the profile itself (one set of runs shared by all controls).
+# Every setting runs with each of `seeds` (the scene's seed: another random fill), except the
+# factors listed in `one_seed`, which run the first seed only (the costly large beds).
+# `controls_in_study`: the controls the study runs (all of `controls` if absent).
+fidelity:
+  case: 1
+  seeds: [1, 2, 3]
+  controls_in_study: [time_step, mass_scaling, punch_speed, particle_count, skin]
+  controls:
+    time_step:
+      label: "time step / critical step"
+      keys: [[time_step, fraction]]
+      factors: [0.25, 0.5, 1.0, 2.0, 4.0]
+      reference: 0.25
+    mass_scaling:
+      label: "mass scaling of the die compaction"
+      keys: [[stages, compact, mass_scaling]]   # unloading keeps it
+      factors: [0.01, 0.1, 1.0, 10.0]
+      reference: 0.01
+    punch_speed:
+      label: "punch speed of the unconfined compression"
+      keys: [[stages, compress, velocity]]
+      factors: [0.25, 0.5, 1.0, 2.0]
+      reference: 0.25
+    particle_count:
+      label: "die diameter (particle count ~ D^3)"
+      keys: [[die, diameter], [particles, count]]
+      powers: [1, 3]
+      integer: [false, true]
+      factors: [1.0, 1.26, 1.587, 2.0]
+      reference: 2.0
+      one_seed: [1.587, 2.0]
+    skin:
+      label: "Verlet skin"
+      keys: [[neighbor, skin]]
+      factors: [0.25, 0.5, 1.0, 2.0]
+      reference: 2.0
+
 # Everything a profile does not override: Table 1 of the paper, SI units.
 scene:
   seed: 1

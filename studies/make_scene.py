@@ -46,19 +46,53 @@ def check_numbers(node, where="scene"):
 PREFIX_STAGES = ("fill", "compact", "unload", "relax")
 
 
-def set_key(scene, path, value):
-    """scene[path[0]][path[1]]... = value, creating sections as needed."""
+def _parent(scene, path, create):
+    """The mapping that holds path[-1]. [stages, <type>, key] names a key of the stage of that
+    type in the scene's stage list (every stage of that type)."""
+    path = list(path)
+    if path and path[0] == "stages":
+        if len(path) != 3:
+            raise ValueError(f"stage key path {path} must be [stages, <stage type>, <key>]")
+        found = [st for st in scene.get("stages", []) if st.get("type") == path[1]]
+        if not found:
+            types = [st.get("type") for st in scene.get("stages", [])]
+            raise ValueError(f"key path {path}: the scene has no {path[1]!r} stage (stages: {types})")
+        return found
     node = scene
     for key in path[:-1]:
-        node = node.setdefault(key, {})
-    node[path[-1]] = value
+        if create:
+            node = node.setdefault(key, {})
+        elif not isinstance(node, dict) or key not in node:
+            raise ValueError(f"key path {path}: {key!r} is not set in the scene")
+        else:
+            node = node[key]
+    return [node]
 
 
-def build_scene(base, profile, case, prefix=False, sets=()):
+def set_key(scene, path, value):
+    """scene[path[0]][path[1]]... = value, creating sections as needed."""
+    for node in _parent(scene, path, create=True):
+        node[list(path)[-1]] = value
+
+
+def scale_key(scene, path, factor, power=1, integer=False):
+    """Multiplies the value at path by factor**power (rounded if integer): a fidelity control
+    relative to the profile's own setting."""
+    for node in _parent(scene, path, create=False):
+        key = list(path)[-1]
+        if key not in node:
+            raise ValueError(f"key path {list(path)}: {key!r} is not set in the scene, so it "
+                             f"cannot be scaled; set it in the config's scene or profile")
+        value = float(node[key]) * float(factor) ** float(power)
+        node[key] = int(round(value)) if integer else value
+
+
+def build_scene(base, profile, case, prefix=False, sets=(), scales=()):
     """base: {'scene', 'stages'} of the config; profile: one entry of `profiles`;
     case: one row of `cases` (target_packing, optionally its own scene/stages overlays).
     prefix: only the stages before bonding, without bonds (a run whose end state the points of a
-    sweep continue); sets: (key path, value) pairs applied last (a sweep point)."""
+    sweep continue); sets: (key path, value) pairs applied last (a sweep point); scales:
+    dicts {path, factor, power (1), integer (false)} applied after them (a fidelity setting)."""
     scene = merge(merge(base["scene"], profile.get("scene")), case.get("scene"))
     stage_settings = merge(merge(base["stages"], profile.get("stages")), case.get("stages"))
     unknown = set(stage_settings) - set(STAGE_ORDER)
@@ -75,6 +109,8 @@ def build_scene(base, profile, case, prefix=False, sets=()):
         scene.pop("bonds", None)
     for path, value in sets:
         set_key(scene, list(path), value)
+    for sc in scales:
+        scale_key(scene, sc["path"], sc["factor"], sc.get("power", 1), sc.get("integer", False))
     check_numbers(scene)
     return scene
 
@@ -118,6 +154,7 @@ def run_from_snakemake(sm):
                 sm.params.case,
                 prefix=bool(getattr(sm.params, "prefix", False)),
                 sets=getattr(sm.params, "sets", ()),
+                scales=getattr(sm.params, "scales", ()),
             )
         except Exception as e:
             log.write(f"{type(e).__name__}: {e}\n")

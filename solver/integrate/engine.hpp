@@ -30,6 +30,7 @@ struct ContactRecord {
 /// Wall time per kernel, accumulated over every step [s].
 struct KernelTimes {
   double neighbor = 0, pairs = 0, gather_walls = 0, integrate = 0, bonds = 0;
+  double observe = 0;  // observe(): energies and counts for samples, snapshots and stop criteria
   double total() const { return neighbor + pairs + gather_walls + integrate + bonds; }
 };
 
@@ -134,6 +135,11 @@ class Engine final : public EngineBase {
   }
 
   Observables observe(const System& s) override {
+    const double t_obs0 = omp_get_wtime();
+    struct AddTime {
+      double& acc; double t0;
+      ~AddTime() { acc += omp_get_wtime() - t0; }
+    } add_time{times_.observe, t_obs0};
     const Particles& p = s.p;
     const std::size_t np = list_.size(), n = p.size();
 #pragma omp parallel for schedule(static)

@@ -58,6 +58,7 @@ void write_manifest(const RunRecord& run, const std::string& run_file) {
   j["started"] = str("started");
   j["finished"] = str("finished");
   j["wall_time_s"] = num("wall_time_s");
+  j["cpu_time_s"] = num("cpu_time_s");  // this process only (a resumed run: since the resume)
   j["resumed"] = static_cast<long long>(num("resumed"));
   if (num("resumed") > 0) {
     j["resumed_from"] = str("resumed_from");
@@ -75,6 +76,12 @@ void write_manifest(const RunRecord& run, const std::string& run_file) {
     };
     s["steps"] = static_cast<long long>(n("steps"));
     s["wall_time_s"] = n("wall_time_s");
+    // where the stage's wall time went (solver/stages: kStageTimeNames, and the rest)
+    nlohmann::ordered_json k = nlohmann::ordered_json::object();
+    for (const auto& [key, value] : st.num_attrs)
+      if (key.rfind("time_", 0) == 0 && key.size() > 7 && key.substr(key.size() - 2) == "_s")
+        k[key.substr(5, key.size() - 7)] = value;
+    if (!k.empty()) s["kernel_times_s"] = k;
     auto it = st.str_attrs.find("stop_reason");
     s["stop_reason"] = it == st.str_attrs.end() ? "" : it->second;
     j["stages"].push_back(s);

@@ -3,6 +3,8 @@
 #include <omp.h>
 #include <unistd.h>
 
+#include <sys/resource.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -26,6 +28,14 @@
 namespace dem {
 
 namespace {
+/// CPU time of this process so far, every thread, user + system [s].
+double process_cpu_s() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+         1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
 double now_s() {
   using C = std::chrono::steady_clock;
   return std::chrono::duration<double>(C::now().time_since_epoch()).count();
@@ -249,7 +259,33 @@ void Simulation::sample(StageRecord& r, const Observables& o) {
   r.ts.push(row);
 }
 
+void Simulation::restart_stage_clock() {
+  stage_wall_start_ = now_s();
+  kernels_start_ = engine_->times();
+  snapshot_s_ = checkpoint_s_ = 0;
+}
+
+std::vector<double> Simulation::stage_times() const {
+  const KernelTimes& k = engine_->times();
+  const KernelTimes& s = kernels_start_;
+  std::vector<double> t = {k.neighbor - s.neighbor,         k.pairs - s.pairs,
+                           k.gather_walls - s.gather_walls, k.integrate - s.integrate,
+                           k.bonds - s.bonds,               k.observe - s.observe,
+                           snapshot_s_,                     checkpoint_s_};
+  for (std::size_t i = 0; i < t.size() && i < cur_.times_before.size(); ++i)
+    t[i] += cur_.times_before[i];
+  return t;
+}
+
 void Simulation::snapshot(const std::string& label, const std::string& stage, RunRecord& rec) {
+  // time spent here beyond observe() (which its own kernel time counts)
+  const double t_start = now_s(), obs_start = engine_->times().observe;
+  struct AddTime {
+    double& acc;
+    double t0, obs0;
+    const EngineBase& e;
+    ~AddTime() { acc += (now_s() - t0) - (e.times().observe - obs0); }
+  } add_time{snapshot_s_, t_start, obs_start, *engine_};
   engine_->observe(sys_);
   const Particles& p = sys_.p;
   SnapshotRecord s;
@@ -310,7 +346,7 @@ bool Simulation::begin_stage(const StageSpec& st, RunRecord& rec) {
   r = StageRecord{};
   r.name = st.name;
   r.type = st.type;
-  stage_wall_start_ = now_s();
+  restart_stage_clock();
   stage_step0_ = sys_.step;
   Walls& w = sys_.walls;
   c.breaks0 = engine_->bonds() ? engine_->bonds()->breaks().size() : 0;
@@ -531,6 +567,7 @@ void Simulation::end_stage(const StageSpec& st, RunRecord& rec) {
   progress(st, 1, true);
   snapshot(st.name + "_end", st.name, rec);
   const double wall = c.wall_before + (now_s() - stage_wall_start_);
+  const std::vector<double> times = stage_times();
   r.num_attrs = {{"dt", dt},
                  {"dt_crit", cs.dt_crit},
                  {"dt_rayleigh", cs.rayleigh},
@@ -543,6 +580,12 @@ void Simulation::end_stage(const StageSpec& st, RunRecord& rec) {
                  {"list_builds", double(engine_->list_builds())},
                  {"punch_velocity", st.velocity}};
   if (cs.bond > 0) r.num_attrs["dt_bond"] = cs.bond;
+  double accounted = 0;
+  for (std::size_t k = 0; k < kStageTimeNames.size(); ++k) {
+    r.num_attrs["time_" + kStageTimeNames[k] + "_s"] = times[k];
+    accounted += times[k];
+  }
+  r.num_attrs["time_other_s"] = std::max(0.0, wall - accounted);
   if (st.type == "fill") {
     r.num_attrs["settled"] = c.settled ? 1 : 0;
     r.num_attrs["local_damping"] = st.local_damping;
@@ -648,7 +691,7 @@ void Simulation::state(A& a, RunRecord& rec) {
   a.io(c.cs.rayleigh); a.io(c.cs.contact); a.io(c.cs.bond); a.io(c.cs.dt_crit); a.io(c.cs.limiting);
   a.io(c.pending); a.io(c.t0); a.io(c.steps0); a.io(c.settled); a.io(c.peak_stress);
   a.io(c.peak_strain); a.io(c.breaks0); a.io(c.compact_radius); a.io(c.t_fall); a.io(c.ke_ref);
-  a.io(c.stop); a.io(c.wall_before);
+  a.io(c.stop); a.io(c.wall_before); a.io(c.times_before);
   a.io(rec.str_attrs); a.io(rec.num_attrs);
   io_records(a, rec.stages);
   io_records(a, rec.snapshots);
@@ -670,13 +713,21 @@ void Simulation::write_checkpoint(RunRecord& rec) {
   const double t = now_s();
   // this stage's wall time so far goes into the state
   const double wall_stage = cur_.wall_before, wall_run = wall_prior_;
+  const std::vector<double> times_stage = cur_.times_before;
   cur_.wall_before += t - stage_wall_start_;
   wall_prior_ += t - wall_start_;
+  cur_.times_before = stage_times();
   ArchiveOut a;
   state(a, rec);
   engine_->save(a);
   cur_.wall_before = wall_stage;
   wall_prior_ = wall_run;
+  cur_.times_before = times_stage;
+  struct AddTime {
+    double& acc;
+    double t0;
+    ~AddTime() { acc += now_s() - t0; }
+  } add_time{checkpoint_s_, t};
   const fs::path target(opt_.checkpoint_path);
   if (target.has_parent_path()) fs::create_directories(target.parent_path());
   const fs::path tmp = target.parent_path() /
@@ -813,14 +864,14 @@ RunRecord Simulation::run() {
   while (cur_.index < scene_.stages.size()) {
     const StageSpec& st = scene_.stages[cur_.index];
     if (!cur_.begun) {
-      stage_wall_start_ = now_s();
+      restart_stage_clock();
       if (st.type == "fill") generate(st.packing);
       if (begin_stage(st, rec)) {
         loop_stage(st, rec);
         end_stage(st, rec);
       }
     } else {  // restored in the middle of this stage
-      stage_wall_start_ = now_s();
+      restart_stage_clock();
       stage_step0_ = sys_.step;
       loop_stage(st, rec);
       end_stage(st, rec);
@@ -852,6 +903,7 @@ RunRecord Simulation::run() {
                    {"capillary_s_min", scene_.capillary == "off" ? 0.0 : scene_.s_min},
                    {"seed", double(scene_.seed)},
                    {"wall_time_s", wall},
+                   {"cpu_time_s", process_cpu_s()},
                    {"particles", double(sys_.p.size())},
                    {"die_diameter", scene_.die_diameter},
                    {"resumed", double(resumes_)},

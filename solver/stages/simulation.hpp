@@ -35,7 +35,14 @@ struct StageRun {
   Real compact_radius = 0, t_fall = 0, ke_ref = 0;
   std::string stop = "steps";
   double wall_before = 0;  // wall time of this stage before the last restart [s]
+  // per-kernel wall time of this stage before the last restart [s], in kStageTimeNames order
+  std::vector<double> times_before;
 };
+
+/// Where a stage's wall time goes: stage attributes time_<name>_s; "other" is the rest
+/// (stage logic, stop criteria, progress line).
+inline const std::vector<std::string> kStageTimeNames = {
+    "neighbor", "pairs", "walls", "integrate", "bonds", "observe", "snapshot", "checkpoint"};
 
 class Simulation {
  public:
@@ -95,6 +102,11 @@ class Simulation {
   Real d_mean_ = 0;
   bool primed_ = false;
   double wall_start_ = 0, last_progress_ = 0, stage_wall_start_ = 0;
+  // per-kernel timing of the current stage since its (re)start
+  KernelTimes kernels_start_;
+  double snapshot_s_ = 0, checkpoint_s_ = 0;
+  void restart_stage_clock();
+  std::vector<double> stage_times() const;
   long stage_step0_ = 0;
   // unconfined compression: compact height and cross-section when it starts (0 = none yet)
   Real h0_ = 0, area0_ = 0;

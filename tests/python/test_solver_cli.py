@@ -53,8 +53,17 @@ UNSTABLE_SCENE = FAST_SCENE.replace(
 )
 
 # Attributes that legitimately differ between two runs of the same scene.
-WALL_CLOCK_ATTRS = {"wall_time_s", "threads", "started", "finished", "command_line"}
+WALL_CLOCK_ATTRS = {"wall_time_s", "cpu_time_s", "threads", "started", "finished",
+                    "command_line"}
 GROUP_WALL_CLOCK_ATTRS = {"wall_time_s", "particle_steps_per_s"}
+
+
+def is_wall_clock(name, top=False):
+    """Attributes that measure time (or the thread count), not the simulation: left out of
+    bit-for-bit comparisons. time_<kernel>_s: where a stage's wall time went."""
+    if name in (WALL_CLOCK_ATTRS if top else GROUP_WALL_CLOCK_ATTRS):
+        return True
+    return name.startswith("time_") and name.endswith("_s")
 
 
 def run_dem(dem, *args, timeout=120):
@@ -104,7 +113,7 @@ def contents(path):
     """Every dataset and every attribute of a run file, wall-clock attributes left out."""
     data, attrs = {}, {}
     with h5py.File(path, "r") as f:
-        attrs["/"] = {k: raw(v) for k, v in f.attrs.items() if k not in WALL_CLOCK_ATTRS}
+        attrs["/"] = {k: raw(v) for k, v in f.attrs.items() if not is_wall_clock(k, top=True)}
         top = set(f.keys())
 
         def visit(name, obj):
@@ -112,7 +121,7 @@ def contents(path):
                 data[name] = raw(obj[()])
             else:
                 attrs[name] = {
-                    k: raw(v) for k, v in obj.attrs.items() if k not in GROUP_WALL_CLOCK_ATTRS
+                    k: raw(v) for k, v in obj.attrs.items() if not is_wall_clock(k)
                 }
 
         f.visititems(visit)

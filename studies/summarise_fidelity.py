@@ -1,0 +1,185 @@
+"""Tables of the accuracy-cost study, read from its run files (nothing typed by hand).
+
+fidelity_runs.csv, one row per run:
+  control, factor, seed, reference     the control, its factor on the profile's setting, the seed,
+                                       the control's reference (most accurate) factor
+  setting                              the scaled scene value (first key of the control)
+  consolidation_pressure_pa, strength_pa, strain_at_peak, broken_fraction_at_peak
+                                       the headline outputs (as in compaction.csv / strength.csv)
+  dt_fraction, v_sqrt_s_m_s, inertial_number_at_target
+                                       time-step fraction; punch speed x sqrt(mass scaling) and
+                                       the inertial number at the target packing (die compaction)
+  strain_rate_per_s, inertial_number_compress
+                                       of the unconfined compression: I = rate d_mean sqrt(rho/sigma_c)
+  particles, die_over_d, skin_over_dmin
+  steps, particle_steps, wall_time_s   every stage's steps, times particles; the run's wall time
+
+fidelity.csv, one row per control and factor (seeds pooled):
+  n_seeds, setting, the measures above as seed means, wall_time_s (mean) and for each output X:
+  X (mean), X_scatter (seed standard deviation / mean; the base runs' when one seed),
+  X_error ((mean - reference mean) / reference mean), X_error_se (its standard error from the
+  two seed scatters), within_5pct (every |X_error| <= 5 %), cheapest_within_5pct (the cheapest
+  such setting of its control).
+
+Snakemake script (rule fidelity_table), or:
+    /usr/bin/python3 studies/summarise_fidelity.py RUNS.csv ERRORS.csv ROWS.json
+with ROWS.json a list of {control, factor, seed, run, reference}.
+"""
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+if "snakemake" in globals():
+    _HERE = Path(snakemake.scriptdir)  # noqa: F821 (the script runs from a copy elsewhere)
+else:
+    _HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(_HERE.parent / "figures"))
+sys.path.insert(0, str(_HERE))
+
+import summarise_compaction  # noqa: E402
+import summarise_strength  # noqa: E402
+from runs import Run  # noqa: E402
+
+OUTPUTS = ("consolidation_pressure_pa", "strength_pa", "strain_at_peak", "broken_fraction_at_peak")
+MEASURES = ("setting", "dt_fraction", "v_sqrt_s_m_s", "inertial_number_at_target",
+            "strain_rate_per_s", "inertial_number_compress", "particles", "die_over_d",
+            "skin_over_dmin", "steps", "particle_steps", "wall_time_s")
+TOLERANCE = 0.05
+
+
+def _scene_value(scene, path):
+    path = list(path)
+    if path[0] == "stages":
+        for st in scene.get("stages", []):
+            if st.get("type") == path[1]:
+                return float(st[path[2]])
+        return float("nan")
+    node = scene
+    for k in path:
+        node = node[k]
+    return float(node)
+
+
+def run_row(run, control, factor, seed, reference, first_key=None):
+    comp = summarise_compaction.summarise(run)
+    strength = summarise_strength.summarise(run)
+    scene = run.scene
+    part = scene["particles"]
+    d_mean = 0.5 * (float(part["diameter_min"]) + float(part["diameter_max"]))
+    rho = float(part["density"])
+    c_attrs = run.stage_attrs("compact")
+    k_attrs = run.stage_attrs("compress")
+    rate = float(k_attrs["strain_rate"])
+    sigma = float(strength["strength_pa"])
+    steps = sum(float(run.stage_attrs(s).get("steps", 0)) for s in run.stages)
+    n = int(comp["particles"])
+    skin = scene.get("neighbor", {}).get("skin", 0.25 * float(part["diameter_min"]))
+    row = {
+        "control": control,
+        "factor": float(factor),
+        "seed": int(seed),
+        "reference": float(reference),
+        "setting": _scene_value(scene, first_key) if first_key else float("nan"),
+        "consolidation_pressure_pa": comp["consolidation_pressure_pa"],
+        "strength_pa": sigma,
+        "strain_at_peak": strength["strain_at_peak"],
+        "broken_fraction_at_peak": strength["broken_fraction_at_peak"],
+        "dt_fraction": float(c_attrs["dt_fraction"]),
+        "v_sqrt_s_m_s": float(c_attrs["punch_velocity"]) * math.sqrt(float(c_attrs["mass_scaling"])),
+        "inertial_number_at_target": comp["inertial_number_at_target"],
+        "strain_rate_per_s": rate,
+        "inertial_number_compress": rate * d_mean * math.sqrt(rho / sigma) if sigma > 0 else np.nan,
+        "particles": n,
+        "die_over_d": float(scene["die"]["diameter"]) / d_mean,
+        "skin_over_dmin": float(skin) / float(part["diameter_min"]),
+        "steps": steps,
+        "particle_steps": steps * n,
+        "wall_time_s": float(run.attrs["wall_time_s"]),
+    }
+    return row
+
+
+def errors(runs):
+    """Per control and factor: seed means, scatter, error against the control's reference."""
+    base = runs[runs["factor"] == 1.0].drop_duplicates("seed")  # shared by every control
+    base_scatter = {
+        x: (base[x].std(ddof=1) / abs(base[x].mean()) if len(base) > 1 else np.nan)
+        for x in OUTPUTS
+    }
+    rows = []
+    for (control, factor), g in runs.groupby(["control", "factor"], sort=False):
+        reference = float(g["reference"].iloc[0])
+        ref = runs[(runs["control"] == control) & (runs["factor"] == reference)]
+        row = {"control": control, "factor": factor, "reference": reference, "n_seeds": len(g)}
+        for m in MEASURES:
+            row[m] = g[m].mean()
+        ok = True
+        for x in OUTPUTS:
+            mean, ref_mean = g[x].mean(), ref[x].mean()
+            sd = g[x].std(ddof=1) if len(g) > 1 else base_scatter[x] * abs(mean)
+            sd_ref = ref[x].std(ddof=1) if len(ref) > 1 else base_scatter[x] * abs(ref_mean)
+            row[x] = mean
+            row[f"{x}_scatter"] = sd / abs(mean) if mean else np.nan
+            err = (mean - ref_mean) / ref_mean if ref_mean else np.nan
+            row[f"{x}_error"] = err
+            row[f"{x}_error_se"] = (
+                math.sqrt(sd**2 / len(g) + sd_ref**2 / len(ref)) / abs(ref_mean)
+                if ref_mean else np.nan
+            )
+            ok = ok and bool(abs(err) <= TOLERANCE)
+        row["within_5pct"] = ok
+        rows.append(row)
+    t = pd.DataFrame(rows)
+    t["cheapest_within_5pct"] = False
+    for control, g in t.groupby("control", sort=False):
+        ok = g[g["within_5pct"]]
+        if len(ok):
+            t.loc[ok["wall_time_s"].idxmin(), "cheapest_within_5pct"] = True
+    return t
+
+
+def build(rows, first_keys=None):
+    first_keys = first_keys or {}
+    records = [
+        run_row(Run(r["run"]), r["control"], r["factor"], r["seed"], r["reference"],
+                first_keys.get(r["control"]))
+        for r in rows
+    ]
+    runs = pd.DataFrame(records)
+    return runs, errors(runs)
+
+
+def write(runs_csv, errors_csv, rows, first_keys=None):
+    runs, errs = build(rows, first_keys)
+    for path, t in ((runs_csv, runs), (errors_csv, errs)):
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(str(path) + ".tmp")
+        t.to_csv(tmp, index=False, float_format="%.6g")
+        tmp.replace(path)
+    return runs, errs
+
+
+def main(argv):
+    if len(argv) != 3:
+        sys.exit(__doc__)
+    rows = json.loads(Path(argv[2]).read_text())
+    runs, errs = write(argv[0], argv[1], rows)
+    print(errs.to_string(index=False))
+
+
+def run_from_snakemake(sm):
+    controls = sm.config.get("fidelity", {}).get("controls", {})
+    first_keys = {name: c["keys"][0] for name, c in controls.items()}
+    with open(sm.log[0], "w") as log:
+        runs, errs = write(sm.output.runs, sm.output.errors, sm.params.rows, first_keys)
+        log.write(errs.to_string(index=False) + "\n")
+
+
+if "snakemake" in globals():
+    run_from_snakemake(snakemake)  # noqa: F821 (injected by Snakemake's script directive)
+elif __name__ == "__main__":
+    main(sys.argv[1:])

@@ -1,0 +1,152 @@
+"""The accuracy-cost study (studies/fidelity.smk, summarise_fidelity.py, Fig. 12) on a tiny bed.
+
+A config overlay defines a 120-particle profile and a study of two controls (time step and skin,
+two factors each, two seeds). Checks: the factor-1 runs are shared by every control, the scene
+of a setting carries the scaled value, the tables pool the seeds and measure errors against the
+reference, and the figure has one panel per control with a line per headline output. The
+default study of studies/config.yaml expands to its runs (dry run).
+"""
+import subprocess
+import sys
+
+import h5py
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+
+from conftest import REPO, tool_env
+
+OVERLAY = {
+    "profiles": {
+        "tiny": {
+            "threads": 1,
+            "scene": {"particles": {"count": 120}, "die": {"diameter": 0.26e-3},
+                      "output": {"every": 200}},
+            "stages": {
+                "fill": {"gravity_scale": 1000.0, "max_time": 0.004, "ke_ratio": 1.0e-3},
+                "compact": {"velocity": 1.0e-3, "mass_scaling": 1.0e+7},
+                "unload": {"velocity": 1.0e-3},
+                "relax": {"steps": 3000},
+                "compress": {"velocity": 0.2, "final_strain": 0.05,
+                             "snapshot_strains": [0.011, 0.0251]},
+            },
+        }
+    },
+    "fidelity": {
+        "case": 1,
+        "seeds": [1, 2],
+        "controls_in_study": ["time_step", "skin"],
+        "controls": {
+            "time_step": {"keys": [["time_step", "fraction"]], "factors": [0.5, 1.0],
+                          "reference": 0.5},
+            "skin": {"keys": [["neighbor", "skin"]], "factors": [1.0, 2.0], "reference": 2.0},
+        },
+    },
+}
+OUTPUTS = ["consolidation_pressure_pa", "strength_pa", "strain_at_peak", "broken_fraction_at_peak"]
+
+
+def snakemake(*args, timeout=900):
+    return subprocess.run([sys.executable, "-m", "snakemake", *args], cwd=REPO,
+                          capture_output=True, text=True, timeout=timeout, env=tool_env())
+
+
+@pytest.fixture(scope="module")
+def study(dem, tmp_path_factory):
+    out = tmp_path_factory.mktemp("fidelity")
+    overlay = out / "overlay.yaml"
+    overlay.write_text(yaml.safe_dump(OVERLAY))
+    target = f"{out}/tiny/figures/fig12_accuracy_cost.pdf"
+    dry = snakemake("-n", target, "--configfile", "studies/config.yaml", str(overlay),
+                    "--config", "profile=tiny", f"results={out}")
+    assert dry.returncode == 0, dry.stdout + dry.stderr
+    proc = snakemake("-j2", target, "--configfile", "studies/config.yaml", str(overlay),
+                     "--config", "profile=tiny", f"results={out}")
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    return out / "tiny", dry.stdout
+
+
+def test_factor_one_runs_are_shared(study):
+    base, dry = study
+    # base (2 seeds) + time_step x0.5 (2) + skin x2 (2): six runs, not eight
+    assert len([l for l in dry.splitlines() if l.startswith("rule fidelity_run:")]) == 6
+    runs = sorted(p.relative_to(base / "fidelity").parent.as_posix()
+                  for p in (base / "fidelity").rglob("run.h5"))
+    assert runs == ["base/1/seed1", "base/1/seed2", "skin/2/seed1", "skin/2/seed2",
+                    "time_step/0.5/seed1", "time_step/0.5/seed2"]
+
+
+def test_scenes_carry_the_scaled_setting_and_the_seed(study):
+    base, _ = study
+    scene = yaml.safe_load((base / "fidelity/time_step/0.5/seed2/scene.yaml").read_text())
+    assert scene["time_step"]["fraction"] == pytest.approx(0.1)
+    assert scene["seed"] == 2
+    scene = yaml.safe_load((base / "fidelity/skin/2/seed1/scene.yaml").read_text())
+    assert scene["neighbor"]["skin"] == pytest.approx(25.0e-6)
+    with h5py.File(base / "fidelity/time_step/0.5/seed2/run.h5", "r") as f:
+        ts = f["timeseries/compact"].attrs
+        assert float(ts["dt_fraction"]) == pytest.approx(0.1)
+        # where the stage's time went: every kernel, summing to no more than the stage
+        kernels = [k for k in ts if k.startswith("time_") and k.endswith("_s")]
+        assert {"time_pairs_s", "time_neighbor_s", "time_integrate_s", "time_observe_s",
+                "time_other_s"} <= set(kernels)
+        assert sum(float(ts[k]) for k in kernels) == pytest.approx(float(ts["wall_time_s"]),
+                                                                    rel=0.02, abs=1e-3)
+
+
+def test_tables_pool_seeds_and_measure_errors(study):
+    base, _ = study
+    runs = pd.read_csv(base / "tables/fidelity_runs.csv")
+    assert len(runs) == 8  # every (control, factor, seed), the shared runs once per control
+    assert set(runs["seed"]) == {1, 2}
+    errors = pd.read_csv(base / "tables/fidelity.csv")
+    assert list(errors["control"]) == ["time_step", "time_step", "skin", "skin"]
+    assert (errors["n_seeds"] == 2).all()
+    for x in OUTPUTS:
+        assert np.isfinite(errors[x]).all()
+    ref = errors[errors["factor"] == errors["reference"]]
+    for x in OUTPUTS:
+        assert (ref[f"{x}_error"] == 0).all()
+    # factor 1 is the same runs under both controls
+    one = errors[errors["factor"] == 1.0]
+    for x in OUTPUTS:
+        assert one[x].nunique() == 1
+    # the error is the seed-mean difference from the reference, relative to it
+    ts = runs[runs["control"] == "time_step"]
+    m = ts.groupby("factor")["strength_pa"].mean()
+    row = errors[(errors["control"] == "time_step") & (errors["factor"] == 1.0)].iloc[0]
+    assert row["strength_pa_error"] == pytest.approx((m[1.0] - m[0.5]) / m[0.5], rel=1e-4)
+    # the halved step costs more steps
+    steps = ts.groupby("factor")["steps"].mean()
+    assert steps[0.5] > 1.5 * steps[1.0]
+    assert errors["setting"].notna().all()
+
+
+def test_figure_has_a_panel_per_control(study):
+    base, _ = study
+    fig = base / "figures/fig12_accuracy_cost.pdf"
+    assert fig.stat().st_size > 5000
+    assert fig.with_suffix(".png").is_file()
+    plotted = pd.read_csv(fig.with_suffix(".csv"))
+    assert set(plotted["control"]) == {"time_step", "skin"}
+    assert set(plotted["output"]) == set(OUTPUTS)
+    assert len(plotted) == 4 * 4
+    assert plotted["reference"].sum() == 2 * 4
+
+
+def test_default_study_expands(tmp_path):
+    dry = snakemake("-n", f"{tmp_path}/smoke/tables/fidelity.csv", "--config", "profile=smoke",
+                    f"results={tmp_path}")
+    assert dry.returncode == 0, dry.stdout + dry.stderr
+    with open(REPO / "studies/config.yaml") as f:
+        fidelity = yaml.safe_load(f)["fidelity"]
+    controls = {c: fidelity["controls"][c] for c in fidelity["controls_in_study"]}
+    n_runs = len([l for l in dry.stdout.splitlines() if l.startswith("rule fidelity_run:")])
+    seeds = 3
+    expected = seeds  # the shared factor-1 runs
+    for c in controls.values():
+        for f in c["factors"]:
+            if float(f) != 1.0:
+                expected += 1 if float(f) in [float(x) for x in c.get("one_seed", [])] else seeds
+    assert n_runs == expected
