@@ -11,6 +11,8 @@ PAPER_FIGURES = [
     "fig09_bond_angles",
     "fig10_sweep_curves",
     "fig11_sweep_strength",
+    "fig12_accuracy_cost",
+    "fig13_stability_map",
 ]
 # The LaTeX inputs paper/make_tables.py writes from the runs (paper/make_tables.py GENERATED).
 PAPER_GENERATED = [
@@ -20,6 +22,8 @@ PAPER_GENERATED = [
     "table_runtimes.tex",
     "table_params.tex",
     "profile.tex",
+    "table_accuracy.tex",
+    "fidelity_numbers.tex",
 ]
 
 
@@ -110,6 +114,24 @@ rule paper_tables:
         "../envs/python.yaml"
     script:
         "../paper/make_tables.py"
+
+
+# The accuracy-cost table and the numbers of the study and of the stability map.
+rule paper_fidelity_tables:
+    input:
+        errors=f"{RESULTS}/{{profile}}/tables/fidelity.csv",
+        stability=f"{RESULTS}/{{profile}}/tables/stability_map.csv",
+    output:
+        table=f"{RESULTS}/{{profile}}/paper/generated/table_accuracy.tex",
+        numbers=f"{RESULTS}/{{profile}}/paper/generated/fidelity_numbers.tex",
+    params:
+        case=str(FIDELITY.get("case", 1)),
+    log:
+        f"{RESULTS}/{{profile}}/paper/generated/make_fidelity_tables.log",
+    conda:
+        "../envs/python.yaml"
+    script:
+        "../paper/make_fidelity_tables.py"
 
 
 # The paper: paper/paper.tex built by latexmk/pdflatex with the generated inputs and the figures

@@ -1,0 +1,174 @@
+"""The paper's accuracy-cost inputs, from the study's tables (nothing typed by hand).
+
+Writes into OUTDIR:
+  table_accuracy.tex   one row per control and setting of tables/fidelity.csv: the setting, the
+                       seeds, the mean wall time per run, the error of each headline output
+                       against the control's reference (%, +- one standard error), and a mark
+                       where every error is within 5 % (the cheapest such setting in bold)
+  fidelity_numbers.tex macros: per control the cheapest setting within 5 % and its saving in
+                       wall time against the reference; the seed scatter of the profile's own
+                       runs; the stability map's counts (tables/stability_map.csv)
+
+Snakemake script (rule paper_fidelity_tables), or:
+    /usr/bin/python3 paper/make_fidelity_tables.py OUTDIR FIDELITY.csv STABILITY_MAP.csv
+(the study's case is taken to be 1 from the command line)
+"""
+import math
+import os
+import sys
+from pathlib import Path
+
+import pandas as pd
+
+if "snakemake" in globals():
+    _HERE = Path(snakemake.scriptdir)  # noqa: F821
+else:
+    _HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(_HERE))
+
+from make_tables import Macros, camel, fmt, tabular, tex_escape  # noqa: E402
+
+OUTPUTS = (
+    ("consolidation_pressure_pa", "$p_c$"),
+    ("strength_pa", "$\\sigma_c$"),
+    ("strain_at_peak", "$\\varepsilon_p$"),
+    ("broken_fraction_at_peak", "$f_b$"),
+)
+LABELS = {
+    "time_step": "time step / critical step",
+    "mass_scaling": "mass scaling $s$ (die compaction)",
+    "punch_speed": "punch speed, compression [m/s]",
+    "particle_count": "particles $N$ ($D \\propto N^{1/3}$)",
+    "skin": "Verlet skin / $d_{\\min}$",
+}
+GENERATED = ("table_accuracy.tex", "fidelity_numbers.tex")
+
+
+def setting_cell(control, r):
+    if control == "particle_count":
+        return f"{int(round(r['particles'])):d}"
+    if control == "skin":
+        return fmt(r["skin_over_dmin"], 2)
+    if control == "mass_scaling":
+        e = math.log10(r["setting"])
+        return f"$10^{{{e:.0f}}}$" if abs(e - round(e)) < 1e-6 else fmt(r["setting"], 2)
+    return fmt(r["setting"], 3)
+
+
+def pct_cell(err, se):
+    if not math.isfinite(err):
+        return "--"
+    if err == 0:
+        return "ref."
+    cell = f"{100 * err:+.1f}"
+    if math.isfinite(se):
+        cell += f"$\\pm${100 * se:.1f}"
+    return cell
+
+
+def table_accuracy(errors):
+    rows = []
+    for control, g in errors.groupby("control", sort=False):
+        for _, r in g.sort_values("factor").iterrows():
+            ref = float(r["factor"]) == float(r["reference"])
+            mark = "ref." if ref else ("\\checkmark" if bool(r["within_5pct"]) else "")
+            if bool(r["cheapest_within_5pct"]):
+                mark = "\\textbf{" + (mark or "\\checkmark") + "}"
+            cells = [LABELS.get(control, tex_escape(control)), setting_cell(control, r),
+                     f"{int(r['n_seeds'])}", fmt(r["wall_time_s"], 3)]
+            cells += [pct_cell(float(r[f"{x}_error"]), float(r[f"{x}_error_se"])) for x, _ in OUTPUTS]
+            rows.append(cells + [mark])
+    head = ["control", "setting", "seeds", "wall [s]"] + [f"{lab} [\\%]" for _, lab in OUTPUTS]
+    head += ["$\\le$5\\,\\%"]
+    return tabular("llrr" + "r" * len(OUTPUTS) + "c", head, rows)
+
+
+def numbers(errors, stability, case):
+    m = Macros()
+    m.add("FidelityCase", tex_escape(str(case)), "the case the study reruns")
+    base = errors[errors["factor"] == 1.0].iloc[0]
+    m.add("FidelitySeeds", f"{int(base['n_seeds'])}", "seeds per setting")
+    m.add("FidelityRuns", f"{int(errors['n_seeds'].sum() - (errors['factor'] == 1.0).sum() * base['n_seeds'] + base['n_seeds'])}",
+          "runs of the study")
+    m.add("FidelityBaseWallS", fmt(base["wall_time_s"], 3), "s, profile's own setting")
+    for x, _ in OUTPUTS:
+        m.add(f"SeedScatter{camel(x)}Pct", f"{100 * float(base[x + '_scatter']):.1f}")
+    for control, g in errors.groupby("control", sort=False):
+        name = camel(control)
+        ref = g[g["factor"] == g["reference"]].iloc[0]
+        m.add(f"{name}ReferenceSetting", setting_cell(control, ref))
+        m.add(f"{name}ReferenceWallS", fmt(ref["wall_time_s"], 3))
+        best = g[g["cheapest_within_5pct"]]
+        if len(best):
+            b = best.iloc[0]
+            m.add(f"{name}CheapestSetting", setting_cell(control, b))
+            m.add(f"{name}CheapestWallS", fmt(b["wall_time_s"], 3))
+            m.add(f"{name}CheapestSaving", fmt(ref["wall_time_s"] / b["wall_time_s"], 2),
+                  "reference wall time / cheapest wall time")
+        else:
+            m.add(f"{name}CheapestSetting", "--")
+            m.add(f"{name}CheapestWallS", "--")
+            m.add(f"{name}CheapestSaving", "--")
+    for control in LABELS:  # the paper names every control; one the study left out reads "--"
+        if control not in set(errors["control"]):
+            for what in ("ReferenceSetting", "ReferenceWallS", "CheapestSetting", "CheapestWallS",
+                         "CheapestSaving"):
+                m.add(f"{camel(control)}{what}", "--")
+    if stability is not None:
+        accepted = stability[stability["outcome"] != "refused"] if "outcome" in stability else stability
+        override = stability["override"].astype(str).str.lower().isin(["true", "1"])
+        plain = stability[~override]
+        m.add("StabilityRuns", f"{len(stability)}")
+        m.add("StabilityAccepted", f"{int((plain['outcome'] != 'refused').sum())}")
+        m.add("StabilityAcceptedBlewUp",
+              f"{int(plain['outcome'].isin(['stopped', 'unstable_silent']).sum())}")
+        m.add("StabilityRefused", f"{int((plain['outcome'] == 'refused').sum())}")
+        ov = stability[override]
+        stopped = ov[ov["outcome"].isin(["stopped", "unstable_silent"])]
+        m.add("StabilityOverrideRuns", f"{len(ov)}")
+        m.add("StabilityLowestUnstableFraction",
+              fmt(float(stopped["fraction"].min()), 3) if len(stopped) else "--")
+        stable_ov = ov[ov["outcome"] == "stable"]
+        m.add("StabilityHighestStableOverrideFraction",
+              fmt(float(stable_ov["fraction"].max()), 3) if len(stable_ov) else "--")
+        del accepted
+    return m
+
+
+def build(outdir, errors_csv, stability_csv=None, case="1"):
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    errors = pd.read_csv(errors_csv)
+    stability = pd.read_csv(stability_csv) if stability_csv else None
+    m = numbers(errors, stability, case)
+    files = {
+        "table_accuracy.tex": table_accuracy(errors),
+        "fidelity_numbers.tex": m.text("Numbers of the accuracy-cost study and the stability map."),
+    }
+    for name, text in files.items():
+        tmp = outdir / (name + ".tmp")
+        tmp.write_text(text)
+        os.replace(tmp, outdir / name)
+    return m
+
+
+def main(argv):
+    if len(argv) not in (2, 3):
+        sys.exit(__doc__)
+    build(argv[0], argv[1], argv[2] if len(argv) == 3 else None)
+    for name in GENERATED:
+        print(Path(argv[0]) / name)
+
+
+def run_from_snakemake(sm):
+    with open(sm.log[0], "w") as log:
+        m = build(Path(sm.output.table).parent, sm.input.errors, sm.input.stability,
+                  sm.params.case)
+        for name, (value, _) in m.items.items():
+            log.write(f"{name} = {value}\n")
+
+
+if "snakemake" in globals():
+    run_from_snakemake(snakemake)  # noqa: F821 (injected by Snakemake's script directive)
+elif __name__ == "__main__":
+    main(sys.argv[1:])
