@@ -12,6 +12,7 @@ include: "studies/sweeps.smk"
 include: "studies/fidelity.smk"
 include: "figures/figures.smk"
 include: "figures/paper.smk"
+include: "studies/stability.smk"
 
 
 rule all:
@@ -25,7 +26,11 @@ rule all:
         figure_file(PROFILE, "fig09_bond_angles.pdf"),
         figure_file(PROFILE, "fig10_sweep_curves.pdf"),
         figure_file(PROFILE, "fig11_sweep_strength.pdf"),
+        figure_file(PROFILE, "fig12_accuracy_cost.pdf"),
+        figure_file(PROFILE, "fig13_stability_map.pdf"),
         f"{RESULTS}/{PROFILE}/paper/paper.pdf",
         table_file(PROFILE, "compaction.csv"),
         table_file(PROFILE, "strength.csv"),
         [table_file(PROFILE, f"sweep_{s}.csv") for s in SWEEPS_IN_ALL],
+        table_file(PROFILE, "fidelity.csv"),
+        table_file(PROFILE, "stability_map.csv"),

@@ -1,7 +1,9 @@
 """Fig. 12: what accuracy costs in time -- error of the headline outputs against wall time.
 
 One panel per fidelity control of the accuracy-cost study (studies/config.yaml, `fidelity`):
-horizontal axis the mean wall time of a run of case 1 at that setting [s, log]; vertical axis the
+horizontal axis the mean cost of a run of case 1 at that setting [s, log]: its wall time on one
+idle core (column cost_s of the study's table: the CPU time of a one-thread run, which other
+work on the machine does not inflate; the wall time of a multi-thread run); vertical axis the
 magnitude of the relative error of each headline output against the control's reference (most
 accurate) setting [%, log]: consolidation pressure at the target packing, compressive strength,
 strain at the peak, broken-bond fraction at the peak (one colour each, points joined in order of
@@ -12,7 +14,7 @@ change of seed. Dashed black line: 5 %. The reference sits at the bottom edge (e
 with a star; the lines join the other settings. Each point is labelled with its setting (the control's scene value, or for the
 particle count the number of particles).
 
-Table (CSV): one row per plotted point: control, factor, setting, wall_time_s, output,
+Table (CSV): one row per plotted point: control, factor, setting, cost_s, output,
 error_pct (signed), abs_error_pct, error_se_pct, scatter_pct, n_seeds, reference (bool).
 
 Snakemake script (rule fig12: input.errors = tables/fidelity.csv), or:
@@ -43,7 +45,7 @@ TITLES = {
     "skin": "Verlet skin",
 }
 FLOOR = 0.01  # [%] errors below this (the reference's 0) are drawn at the axis floor
-COLUMNS = ["control", "factor", "setting", "wall_time_s", "output", "error_pct", "abs_error_pct",
+COLUMNS = ["control", "factor", "setting", "cost_s", "output", "error_pct", "abs_error_pct",
            "error_se_pct", "scatter_pct", "n_seeds", "reference"]
 
 
@@ -66,7 +68,7 @@ def plotted_table(errors):
             err = 100.0 * float(r[f"{key}_error"])
             rows.append({
                 "control": r["control"], "factor": float(r["factor"]),
-                "setting": float(r["setting"]), "wall_time_s": float(r["wall_time_s"]),
+                "setting": float(r["setting"]), "cost_s": float(r["cost_s"]),
                 "output": key, "error_pct": err, "abs_error_pct": abs(err),
                 "error_se_pct": 100.0 * float(r[f"{key}_error_se"]),
                 "scatter_pct": 100.0 * float(r[f"{key}_scatter"]),
@@ -90,7 +92,7 @@ def build_figure(errors):
         base = g[g["factor"] == 1.0]
         others = g[g["factor"] != g["reference"]]
         for key, label, color, marker in OUTPUTS:
-            t = others["wall_time_s"].to_numpy(float)
+            t = others["cost_s"].to_numpy(float)
             err = 100.0 * np.abs(others[f"{key}_error"].to_numpy(float))
             se = 100.0 * others[f"{key}_error_se"].to_numpy(float)
             shown = np.maximum(err, FLOOR)
@@ -103,18 +105,18 @@ def build_figure(errors):
                     ax.axhline(sc, color=color, lw=0.6, ls=":")
         ref = g[g["factor"] == g["reference"]]
         if len(ref):
-            ax.plot(ref["wall_time_s"], [FLOOR] * len(ref), marker="*", ms=8, color="k", ls="none",
+            ax.plot(ref["cost_s"], [FLOOR] * len(ref), marker="*", ms=8, color="k", ls="none",
                     clip_on=False, zorder=5)
         for _, r in g.iterrows():
             y = max(100.0 * abs(float(r["strength_pa_error"])), FLOOR)
-            ax.annotate(_setting_text(control, r), (float(r["wall_time_s"]), y), fontsize=5,
+            ax.annotate(_setting_text(control, r), (float(r["cost_s"]), y), fontsize=5,
                         xytext=(2, 3), textcoords="offset points")
         ax.axhline(5.0, color="k", lw=0.7, ls="--")
         ax.set_xscale("log")
         ax.xaxis.set_minor_formatter(NullFormatter())
         ax.set_yscale("log")
         ax.set_ylim(FLOOR, 200)
-        ax.set_xlabel("wall time per run [s]")
+        ax.set_xlabel("wall time per run, one core [s]")
         ax.set_ylabel("|error| [%]")
         ax.set_title(TITLES.get(control, control.replace("_", " ")))
     for ax in list(axes.flat)[len(controls):]:

@@ -71,11 +71,11 @@ def table_accuracy(errors):
     for control, g in errors.groupby("control", sort=False):
         for _, r in g.sort_values("factor").iterrows():
             ref = float(r["factor"]) == float(r["reference"])
-            mark = "ref." if ref else ("\\checkmark" if bool(r["within_5pct"]) else "")
+            mark = "ref." if ref else ("\\ensuremath{\\surd}" if bool(r["within_5pct"]) else "")
             if bool(r["cheapest_within_5pct"]):
-                mark = "\\textbf{" + (mark or "\\checkmark") + "}"
+                mark = "\\textbf{" + (mark or "\\ensuremath{\\surd}") + "}"
             cells = [LABELS.get(control, tex_escape(control)), setting_cell(control, r),
-                     f"{int(r['n_seeds'])}", fmt(r["wall_time_s"], 3)]
+                     f"{int(r['n_seeds'])}", fmt(r["cost_s"], 3)]
             cells += [pct_cell(float(r[f"{x}_error"]), float(r[f"{x}_error_se"])) for x, _ in OUTPUTS]
             rows.append(cells + [mark])
     head = ["control", "setting", "seeds", "wall [s]"] + [f"{lab} [\\%]" for _, lab in OUTPUTS]
@@ -90,20 +90,21 @@ def numbers(errors, stability, case):
     m.add("FidelitySeeds", f"{int(base['n_seeds'])}", "seeds per setting")
     m.add("FidelityRuns", f"{int(errors['n_seeds'].sum() - (errors['factor'] == 1.0).sum() * base['n_seeds'] + base['n_seeds'])}",
           "runs of the study")
-    m.add("FidelityBaseWallS", fmt(base["wall_time_s"], 3), "s, profile's own setting")
+    m.add("FidelityBaseWallS", fmt(base["cost_s"], 3), "s, profile's own setting")
     for x, _ in OUTPUTS:
-        m.add(f"SeedScatter{camel(x)}Pct", f"{100 * float(base[x + '_scatter']):.1f}")
+        sc = float(base[x + "_scatter"])
+        m.add(f"SeedScatter{camel(x)}Pct", f"{100 * sc:.1f}" if math.isfinite(sc) else "--")
     for control, g in errors.groupby("control", sort=False):
         name = camel(control)
         ref = g[g["factor"] == g["reference"]].iloc[0]
         m.add(f"{name}ReferenceSetting", setting_cell(control, ref))
-        m.add(f"{name}ReferenceWallS", fmt(ref["wall_time_s"], 3))
+        m.add(f"{name}ReferenceWallS", fmt(ref["cost_s"], 3))
         best = g[g["cheapest_within_5pct"]]
         if len(best):
             b = best.iloc[0]
             m.add(f"{name}CheapestSetting", setting_cell(control, b))
-            m.add(f"{name}CheapestWallS", fmt(b["wall_time_s"], 3))
-            m.add(f"{name}CheapestSaving", fmt(ref["wall_time_s"] / b["wall_time_s"], 2),
+            m.add(f"{name}CheapestWallS", fmt(b["cost_s"], 3))
+            m.add(f"{name}CheapestSaving", fmt(ref["cost_s"] / b["cost_s"], 2),
                   "reference wall time / cheapest wall time")
         else:
             m.add(f"{name}CheapestSetting", "--")

@@ -168,8 +168,18 @@ def fidelity_settings():
     return out
 
 
+def profile_seed(profile):
+    """The seed of a profile's scenes (its own, else the config scene's)."""
+    own = (config["profiles"][profile].get("scene") or {}).get("seed")
+    return int(own if own is not None else config["scene"].get("seed", 1))
+
+
 def fidelity_run_path(profile, control, factor, seed):
+    """A setting's run; the profile's own setting with the profile's seed is the case run
+    itself (results/<profile>/case<N>/run.h5), not run twice."""
     c, p = fidelity_point(control, factor)
+    if c == "base" and int(seed) == profile_seed(profile):
+        return run_file(profile, str(FIDELITY["case"]))
     return f"{RESULTS}/{profile}/fidelity/{c}/{p}/seed{seed}/run.h5"
 
 

@@ -76,6 +76,11 @@ fidelity:
       factors: [0.25, 0.5, 1.0, 2.0]
       reference: 2.0
 
+# Stability map (Fig. 13, studies/stability_map.py): its own small scenes, the same for every
+# profile; quick: true runs only its corner cases (tests).
+stability_map:
+  quick: false
+
 # Everything a profile does not override: Table 1 of the paper, SI units.
 scene:
   seed: 1

@@ -13,13 +13,17 @@ fidelity_runs.csv, one row per run:
                                        of the unconfined compression: I = rate d_mean sqrt(rho/sigma_c)
   particles, die_over_d, skin_over_dmin
   steps, particle_steps, wall_time_s   every stage's steps, times particles; the run's wall time
+  cpu_time_s, threads                  the run's CPU time (all threads) and thread count
+  cost_s                               the CPU time of a one-thread run (its wall time on an idle
+                                       core, and unlike the wall time not inflated when other work
+                                       shares the machine), else the wall time
 
 fidelity.csv, one row per control and factor (seeds pooled):
-  n_seeds, setting, the measures above as seed means, wall_time_s (mean) and for each output X:
+  n_seeds, setting, the measures above as seed means (wall_time_s, cost_s ...) and for each output X:
   X (mean), X_scatter (seed standard deviation / mean; the base runs' when one seed),
   X_error ((mean - reference mean) / reference mean), X_error_se (its standard error from the
   two seed scatters), within_5pct (every |X_error| <= 5 %), cheapest_within_5pct (the cheapest
-  such setting of its control).
+  such setting of its control, by cost_s).
 
 Snakemake script (rule fidelity_table), or:
     /usr/bin/python3 studies/summarise_fidelity.py RUNS.csv ERRORS.csv ROWS.json
@@ -47,7 +51,7 @@ from runs import Run  # noqa: E402
 OUTPUTS = ("consolidation_pressure_pa", "strength_pa", "strain_at_peak", "broken_fraction_at_peak")
 MEASURES = ("setting", "dt_fraction", "v_sqrt_s_m_s", "inertial_number_at_target",
             "strain_rate_per_s", "inertial_number_compress", "particles", "die_over_d",
-            "skin_over_dmin", "steps", "particle_steps", "wall_time_s")
+            "skin_over_dmin", "steps", "particle_steps", "wall_time_s", "cpu_time_s", "cost_s")
 TOLERANCE = 0.05
 
 
@@ -99,7 +103,11 @@ def run_row(run, control, factor, seed, reference, first_key=None):
         "steps": steps,
         "particle_steps": steps * n,
         "wall_time_s": float(run.attrs["wall_time_s"]),
+        "cpu_time_s": float(run.attrs.get("cpu_time_s", np.nan)),
+        "threads": int(float(run.attrs["threads"])),
     }
+    row["cost_s"] = (row["cpu_time_s"] if row["threads"] == 1 and np.isfinite(row["cpu_time_s"])
+                     else row["wall_time_s"])
     return row
 
 
@@ -138,7 +146,7 @@ def errors(runs):
     for control, g in t.groupby("control", sort=False):
         ok = g[g["within_5pct"]]
         if len(ok):
-            t.loc[ok["wall_time_s"].idxmin(), "cheapest_within_5pct"] = True
+            t.loc[ok["cost_s"].idxmin(), "cheapest_within_5pct"] = True
     return t
 
 

@@ -69,12 +69,15 @@ def study(dem, tmp_path_factory):
 
 def test_factor_one_runs_are_shared(study):
     base, dry = study
-    # base (2 seeds) + time_step x0.5 (2) + skin x2 (2): six runs, not eight
-    assert len([l for l in dry.splitlines() if l.startswith("rule fidelity_run:")]) == 6
+    # base (2 seeds) + time_step x0.5 (2) + skin x2 (2): six runs, not eight; the base run with
+    # the profile's own seed (1) is case 1's run
+    assert len([l for l in dry.splitlines() if l.startswith("rule fidelity_run:")]) == 5
+    assert len([l for l in dry.splitlines() if l.startswith("rule run_case:")]) == 1
     runs = sorted(p.relative_to(base / "fidelity").parent.as_posix()
                   for p in (base / "fidelity").rglob("run.h5"))
-    assert runs == ["base/1/seed1", "base/1/seed2", "skin/2/seed1", "skin/2/seed2",
+    assert runs == ["base/1/seed2", "skin/2/seed1", "skin/2/seed2",
                     "time_step/0.5/seed1", "time_step/0.5/seed2"]
+    assert (base / "case1/run.h5").is_file()
 
 
 def test_scenes_carry_the_scaled_setting_and_the_seed(study):
@@ -144,7 +147,7 @@ def test_default_study_expands(tmp_path):
     controls = {c: fidelity["controls"][c] for c in fidelity["controls_in_study"]}
     n_runs = len([l for l in dry.stdout.splitlines() if l.startswith("rule fidelity_run:")])
     seeds = 3
-    expected = seeds  # the shared factor-1 runs
+    expected = seeds - 1  # the shared factor-1 runs; the one with the profile's seed is case 1's
     for c in controls.values():
         for f in c["factors"]:
             if float(f) != 1.0:

@@ -25,7 +25,14 @@ def snakemake(*args, timeout=1800):
 
 FIGURES = ["fig03_compaction", "fig04_density", "fig05_forces", "fig06_strength",
            "fig07_failure", "fig08_broken_bonds", "fig09_bond_angles", "fig10_sweep_curves",
-           "fig11_sweep_strength"]
+           "fig11_sweep_strength", "fig12_accuracy_cost", "fig13_stability_map"]
+# The end-to-end run keeps the accuracy-cost study and the stability map small: one control with
+# one other setting and one seed (its factor-1 run is case 1's run), the map's corner cases.
+SMALL_STUDIES = {
+    "fidelity": {"seeds": [1], "controls_in_study": ["time_step"],
+                 "controls": {"time_step": {"factors": [1.0, 2.0], "reference": 1.0}}},
+    "stability_map": {"quick": True},
+}
 TABLE_COLUMNS = [
     "case", "target_packing", "packing_reached", "consolidation_pressure_pa",
     "upper_punch_force_n", "inertial_number_max", "energy_ratio_max",
@@ -35,7 +42,10 @@ TABLE_COLUMNS = [
 
 
 def test_smoke_profile_end_to_end(dem, tmp_path):
-    proc = snakemake("-j2", "--config", "profile=smoke", f"results={tmp_path}")
+    small = tmp_path / "small_studies.yaml"
+    small.write_text(yaml.safe_dump(SMALL_STUDIES))
+    cfg = ("--configfile", "studies/config.yaml", str(small))
+    proc = snakemake("-j2", *cfg, "--config", "profile=smoke", f"results={tmp_path}")
     assert proc.returncode == 0, proc.stderr[-4000:]
     config = yaml.safe_load((REPO / "studies" / "config.yaml").read_text())
     cases = [str(c) for c in config["cases_in_all"]]
@@ -66,19 +76,29 @@ def test_smoke_profile_end_to_end(dem, tmp_path):
         assert sorted(t["value"]) == sorted(float(v) for v in config["sweeps"][sweep]["values"])
         assert np.all(t["strength_pa"] > 0)
         assert all(str(s).endswith("state.h5") for s in t["started_from_state"])
+    fid = pd.read_csv(tmp_path / "smoke" / "tables" / "fidelity_runs.csv")
+    assert list(fid["factor"]) == [1.0, 2.0]
+    # the study's factor-1 run is case 1's own run
+    assert not (tmp_path / "smoke" / "fidelity" / "base").exists()
+    assert fid.loc[0, "strength_pa"] == pytest.approx(
+        strength.loc[strength["case"].astype(str) == "1", "strength_pa"].iloc[0], rel=1e-6)
+    stab = pd.read_csv(tmp_path / "smoke" / "tables" / "stability_map.csv")
+    accepted = stab[(stab["fraction"] <= 1) & ~stab["override"].astype(bool)]
+    assert len(accepted) > 0 and (accepted["outcome"] == "stable").all()
     paper = tmp_path / "smoke" / "paper" / "paper.pdf"
     assert paper.read_bytes()[:5] == b"%PDF-" and paper.stat().st_size > 100_000
     for case_dir in (tmp_path / "smoke" / f"case{c}" for c in cases):
         assert (case_dir / "run.manifest.json").is_file() and (case_dir / "run.xmf").is_file()
 
     # Up to date; a change to one figure script reruns that figure and the paper, nothing else.
-    again = snakemake("-n", "--config", "profile=smoke", f"results={tmp_path}", timeout=300)
+    again = snakemake("-n", *cfg, "--config", "profile=smoke", f"results={tmp_path}", timeout=300)
     assert again.returncode == 0 and "Nothing to be done" in again.stdout + again.stderr, again.stderr
     script = REPO / "figures" / "fig08_broken_bonds.py"
     original = script.read_bytes()
     try:
         script.write_bytes(original + b"\n# an edit\n")
-        edited = snakemake("-n", "--config", "profile=smoke", f"results={tmp_path}", timeout=300)
+        edited = snakemake("-n", *cfg, "--config", "profile=smoke", f"results={tmp_path}",
+                           timeout=300)
     finally:
         script.write_bytes(original)
     assert edited.returncode == 0, edited.stderr
