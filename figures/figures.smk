@@ -156,7 +156,7 @@ rule fig09:
 # Fig. 12: the accuracy-cost study (studies/fidelity.smk), error against wall time per control.
 rule fig12:
     input:
-        errors=f"{RESULTS}/{{profile}}/tables/fidelity.csv",
+        errors=lambda wc: table_file(fidelity_profile(wc.profile), "fidelity.csv"),
     output:
         pdf=f"{RESULTS}/{{profile}}/figures/fig12_accuracy_cost.pdf",
         png=f"{RESULTS}/{{profile}}/figures/fig12_accuracy_cost.png",

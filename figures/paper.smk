@@ -119,13 +119,14 @@ rule paper_tables:
 # The accuracy-cost table and the numbers of the study and of the stability map.
 rule paper_fidelity_tables:
     input:
-        errors=f"{RESULTS}/{{profile}}/tables/fidelity.csv",
+        errors=lambda wc: table_file(fidelity_profile(wc.profile), "fidelity.csv"),
         stability=f"{RESULTS}/{{profile}}/tables/stability_map.csv",
     output:
         table=f"{RESULTS}/{{profile}}/paper/generated/table_accuracy.tex",
         numbers=f"{RESULTS}/{{profile}}/paper/generated/fidelity_numbers.tex",
     params:
         case=str(FIDELITY.get("case", 1)),
+        study_profile=lambda wc: fidelity_profile(wc.profile),
     log:
         f"{RESULTS}/{{profile}}/paper/generated/make_fidelity_tables.log",
     conda:

@@ -11,7 +11,7 @@ Writes into OUTDIR:
 
 Snakemake script (rule paper_fidelity_tables), or:
     /usr/bin/python3 paper/make_fidelity_tables.py OUTDIR FIDELITY.csv STABILITY_MAP.csv
-(the study's case is taken to be 1 from the command line)
+(the study's case is taken to be 1 and its profile smoke from the command line)
 """
 import math
 import os
@@ -83,9 +83,10 @@ def table_accuracy(errors):
     return tabular("llrr" + "r" * len(OUTPUTS) + "c", head, rows)
 
 
-def numbers(errors, stability, case):
+def numbers(errors, stability, case, profile):
     m = Macros()
     m.add("FidelityCase", tex_escape(str(case)), "the case the study reruns")
+    m.add("FidelityProfile", tex_escape(str(profile)), "the profile the study varies")
     base = errors[errors["factor"] == 1.0].iloc[0]
     m.add("FidelitySeeds", f"{int(base['n_seeds'])}", "seeds per setting")
     m.add("FidelityRuns", f"{int(errors['n_seeds'].sum() - (errors['factor'] == 1.0).sum() * base['n_seeds'] + base['n_seeds'])}",
@@ -136,12 +137,12 @@ def numbers(errors, stability, case):
     return m
 
 
-def build(outdir, errors_csv, stability_csv=None, case="1"):
+def build(outdir, errors_csv, stability_csv=None, case="1", profile="smoke"):
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
     errors = pd.read_csv(errors_csv)
     stability = pd.read_csv(stability_csv) if stability_csv else None
-    m = numbers(errors, stability, case)
+    m = numbers(errors, stability, case, profile)
     files = {
         "table_accuracy.tex": table_accuracy(errors),
         "fidelity_numbers.tex": m.text("Numbers of the accuracy-cost study and the stability map."),
@@ -164,7 +165,7 @@ def main(argv):
 def run_from_snakemake(sm):
     with open(sm.log[0], "w") as log:
         m = build(Path(sm.output.table).parent, sm.input.errors, sm.input.stability,
-                  sm.params.case)
+                  sm.params.case, sm.params.study_profile)
         for name, (value, _) in m.items.items():
             log.write(f"{name} = {value}\n")
 

@@ -149,6 +149,11 @@ if FIDELITY_CONTROLS and str(FIDELITY.get("case")) not in CASES:
     raise ValueError(f"fidelity: case {FIDELITY.get('case')!r} is not in `cases`")
 
 
+def fidelity_profile(profile):
+    """The profile the accuracy-cost study varies for the targets of `profile`."""
+    return str(FIDELITY.get("profile") or profile)
+
+
 def fidelity_point(control, factor):
     """(control, point) of a setting's runs: factor 1 of every control is the profile itself,
     run once as control `base`."""

@@ -42,7 +42,11 @@ sweeps_in_all: [lambda, sigma_b]
 # Every setting runs with each of `seeds` (the scene's seed: another random fill), except the
 # factors listed in `one_seed`, which run the first seed only (the costly large beds).
 # `controls_in_study`: the controls the study runs (all of `controls` if absent).
+# `profile`: the profile the study varies, whichever profile the targets are made for (its
+# ~47 runs cost ~47 case runs of that profile: minutes for smoke, days for paper); leave it out
+# to vary the chosen profile itself.
 fidelity:
+  profile: smoke
   case: 1
   seeds: [1, 2, 3]
   controls_in_study: [time_step, mass_scaling, punch_speed, particle_count, skin]
