@@ -147,7 +147,9 @@ std::vector<KeySpec> build() {
   {
     KeySpec s{"time_step", "unsafe_override", KeyType::Bool, "-", "false"};
     s.doc = "Accept a fraction above 1 (a step above the stable limit), for stability studies; "
-            "a run that then blows up stops with a diagnostic.";
+            "a run that then blows up stops with a diagnostic once a particle moves more than "
+            "0.2 of its radius in a step. Not caught: bonds the too-large step breaks before "
+            "that (bond-limited steps from 1.5 x dt_crit, Fig. 13).";
     v.push_back(s);
   }
   // neighbour search
