@@ -33,4 +33,5 @@ rule all:
         table_file(PROFILE, "strength.csv"),
         [table_file(PROFILE, f"sweep_{s}.csv") for s in SWEEPS_IN_ALL],
         table_file(fidelity_profile(PROFILE), "fidelity.csv"),
+        table_file(PROFILE, "profiles.csv"),
         table_file(PROFILE, "stability_map.csv"),

@@ -24,6 +24,7 @@ PAPER_GENERATED = [
     "profile.tex",
     "table_accuracy.tex",
     "fidelity_numbers.tex",
+    "table_profiles.tex",
 ]
 
 
@@ -121,9 +122,11 @@ rule paper_fidelity_tables:
     input:
         errors=lambda wc: table_file(fidelity_profile(wc.profile), "fidelity.csv"),
         stability=f"{RESULTS}/{{profile}}/tables/stability_map.csv",
+        profiles=f"{RESULTS}/{{profile}}/tables/profiles.csv",
     output:
         table=f"{RESULTS}/{{profile}}/paper/generated/table_accuracy.tex",
         numbers=f"{RESULTS}/{{profile}}/paper/generated/fidelity_numbers.tex",
+        profiles=f"{RESULTS}/{{profile}}/paper/generated/table_profiles.tex",
     params:
         case=str(FIDELITY.get("case", 1)),
         study_profile=lambda wc: fidelity_profile(wc.profile),

@@ -5,6 +5,8 @@ Writes into OUTDIR:
                        seeds, the mean wall time per run, the error of each headline output
                        against the control's reference (%, +- one standard error), and a mark
                        where every error is within 5 % (the cheapest such setting in bold)
+  table_profiles.tex   every profile on the study's axes (tables/profiles.csv): settings, the
+                       study's largest error there and the verdict against 5 %
   fidelity_numbers.tex macros: per control the cheapest setting within 5 % and its saving in
                        wall time against the reference; the seed scatter of the profile's own
                        runs; the stability map's counts (tables/stability_map.csv)
@@ -41,7 +43,22 @@ LABELS = {
     "particle_count": "particles $N$ ($D \\propto N^{1/3}$)",
     "skin": "Verlet skin / $d_{\\min}$",
 }
-GENERATED = ("table_accuracy.tex", "fidelity_numbers.tex")
+GENERATED = ("table_accuracy.tex", "fidelity_numbers.tex", "table_profiles.tex")
+
+
+def table_profiles(profiles):
+    """Each profile on the study's axes: its settings, the study's largest error there, and the
+    verdict against 5 % (with two standard errors of the seed scatter)."""
+    rows = []
+    for _, r in profiles.iterrows():
+        rows.append([f"\\texttt{{{tex_escape(r['profile'])}}}", f"{int(r['particles'])}",
+                     fmt(r["die_over_d"], 2), fmt(r["dt_fraction"], 2), fmt(r["v_sqrt_s_m_s"], 2),
+                     fmt(r["compress_strain_rate_est"], 3), fmt(r["max_abs_error_pct"], 2),
+                     tex_escape(str(r["worst"]).replace("_", " ")), tex_escape(r["verdict"])])
+    head = ["profile", "$N$", "$D/\\langle d\\rangle$", "$\\Delta t/\\Delta t_c$",
+            "$v\\sqrt{s}$ [m/s]", "$\\dot\\varepsilon$ [1/s]", "max.\\ error [\\%]",
+            "largest", "verdict"]
+    return tabular("lrrrrrrll", head, rows)
 
 
 def setting_cell(control, r):
@@ -137,7 +154,7 @@ def numbers(errors, stability, case, profile):
     return m
 
 
-def build(outdir, errors_csv, stability_csv=None, case="1", profile="smoke"):
+def build(outdir, errors_csv, stability_csv=None, case="1", profile="smoke", profiles_csv=None):
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
     errors = pd.read_csv(errors_csv)
@@ -146,6 +163,8 @@ def build(outdir, errors_csv, stability_csv=None, case="1", profile="smoke"):
     files = {
         "table_accuracy.tex": table_accuracy(errors),
         "fidelity_numbers.tex": m.text("Numbers of the accuracy-cost study and the stability map."),
+        "table_profiles.tex": (table_profiles(pd.read_csv(profiles_csv)) if profiles_csv
+                               else "--\n"),
     }
     for name, text in files.items():
         tmp = outdir / (name + ".tmp")
@@ -165,7 +184,7 @@ def main(argv):
 def run_from_snakemake(sm):
     with open(sm.log[0], "w") as log:
         m = build(Path(sm.output.table).parent, sm.input.errors, sm.input.stability,
-                  sm.params.case, sm.params.study_profile)
+                  sm.params.case, sm.params.study_profile, sm.input.profiles)
         for name, (value, _) in m.items.items():
             log.write(f"{name} = {value}\n")
 

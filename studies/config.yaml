@@ -71,9 +71,9 @@ fidelity:
       keys: [[die, diameter], [particles, count]]
       powers: [1, 3]
       integer: [false, true]
-      factors: [1.0, 1.26, 1.587, 2.0]
-      reference: 2.0
-      one_seed: [1.587, 2.0]
+      factors: [1.0, 1.26, 1.587, 2.0, 2.857]   # smoke: 7 mean diameters ... 20 (the paper's die)
+      reference: 2.857
+      one_seed: [1.587, 2.0, 2.857]
     skin:
       label: "Verlet skin"
       keys: [[neighbor, skin]]

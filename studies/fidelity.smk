@@ -58,3 +58,18 @@ rule fidelity_table:
         "../envs/python.yaml"
     script:
         "summarise_fidelity.py"
+
+
+# Every profile placed on the study's control axes, with the study's errors there (is it within
+# 5 % of the converged result?): studies/summarise_profiles.py.
+rule profile_table:
+    input:
+        errors=lambda wc: table_file(fidelity_profile(wc.profile), "fidelity.csv"),
+    output:
+        csv=f"{RESULTS}/{{profile}}/tables/profiles.csv",
+    log:
+        f"{RESULTS}/{{profile}}/tables/profiles.log",
+    conda:
+        "../envs/python.yaml"
+    script:
+        "summarise_profiles.py"

@@ -6,6 +6,7 @@ of a setting carries the scaled value, the tables pool the seeds and measure err
 reference, and the figure has one panel per control with a line per headline output. The
 default study of studies/config.yaml expands to its runs (dry run).
 """
+import math
 import subprocess
 import sys
 
@@ -34,6 +35,7 @@ OVERLAY = {
         }
     },
     "fidelity": {
+        "profile": "tiny",
         "case": 1,
         "seeds": [1, 2],
         "controls_in_study": ["time_step", "skin"],
@@ -153,3 +155,55 @@ def test_default_study_expands(tmp_path):
             if float(f) != 1.0:
                 expected += 1 if float(f) in [float(x) for x in c.get("one_seed", [])] else seeds
     assert n_runs == expected
+
+
+def _errors(control, factors, reference, errs, se=0.0):
+    rows = []
+    for f, e in zip(factors, errs):
+        r = {"control": control, "factor": f, "reference": reference}
+        for x in OUTPUTS:
+            r[f"{x}_error"] = e
+            r[f"{x}_error_se"] = se
+        rows.append(r)
+    return pd.DataFrame(rows)
+
+
+def test_profile_errors_interpolate_and_judge_against_the_scatter():
+    sys.path.insert(0, str(REPO / "studies"))
+    import summarise_profiles as sp
+    g = _errors("time_step", [0.25, 0.5, 1.0, 2.0], 0.25, [0.0, 0.02, 0.06, 0.2])
+    assert sp.error_at(g, 0.1, "strength_pa") == (0.0, 0.0)  # beyond the reference: converged
+    assert sp.error_at(g, 0.25, "strength_pa") == (0.0, 0.0)
+    err, _ = sp.error_at(g, math.sqrt(0.5), "strength_pa")  # halfway in log between 0.5 and 1
+    assert err == pytest.approx(0.04)
+    assert sp.error_at(g, 8.0, "strength_pa")[0] == pytest.approx(0.2)  # clamped
+    assert not sp.measured_range(g, 8.0) and sp.measured_range(g, 1.0)
+    big = _errors("particle_count", [1.0, 2.0], 2.0, [-0.3, 0.0])
+    assert sp.error_at(big, 3.0, "strength_pa") == (0.0, 0.0)  # larger than the reference
+    assert sp.error_at(big, 1.0, "strength_pa")[0] == pytest.approx(-0.3)
+
+    config = yaml.safe_load((REPO / "studies/config.yaml").read_text())
+    sure = pd.concat([_errors("time_step", [0.25, 1.0], 0.25, [0.0, 0.2], se=0.01)])
+    t = sp.table(config, sure).set_index("profile")
+    # every profile uses the same fraction: 20 % off, far beyond the scatter
+    assert (t["verdict"] == "exceeds").all() and not t["within_5pct"].any()
+    noisy = _errors("time_step", [0.25, 1.0], 0.25, [0.0, 0.04], se=0.05)
+    t = sp.table(config, noisy).set_index("profile")
+    assert (t["verdict"] == "unresolved").all() and t["within_5pct"].all()
+    fine = _errors("time_step", [0.25, 1.0], 0.25, [0.0, 0.01], se=0.005)
+    assert (sp.table(config, fine)["verdict"] == "within").all()
+
+
+def test_profile_table_from_the_study(study):
+    base, _ = study
+    out = base / "tables" / "profiles_check.csv"
+    proc = subprocess.run([sys.executable, str(REPO / "studies/summarise_profiles.py"), str(out),
+                           str(base / "tables/fidelity.csv")], capture_output=True, text=True,
+                          env=tool_env())
+    assert proc.returncode == 0, proc.stderr
+    t = pd.read_csv(out)
+    config = yaml.safe_load((REPO / "studies/config.yaml").read_text())
+    assert list(t["profile"]) == list(config["profiles"])
+    assert set(t["verdict"]) <= {"within", "exceeds", "unresolved"}
+    assert (t.set_index("profile").loc["paper", "particle_count_factor"]
+            > t.set_index("profile").loc["smoke", "particle_count_factor"])
