@@ -54,11 +54,13 @@ def table_profiles(profiles):
         rows.append([f"\\texttt{{{tex_escape(r['profile'])}}}", f"{int(r['particles'])}",
                      fmt(r["die_over_d"], 2), fmt(r["dt_fraction"], 2), fmt(r["v_sqrt_s_m_s"], 2),
                      fmt(r["compress_strain_rate_est"], 3), fmt(r["max_abs_error_pct"], 2),
-                     tex_escape(str(r["worst"]).replace("_", " ")), tex_escape(r["verdict"])])
+                     tex_escape(str(r["worst"]).replace("_", " ")), tex_escape(r["verdict"]),
+                     fmt(r.get("max_abs_diff_vs_paper_pct", float("nan")), 2),
+                     tex_escape(str(r.get("verdict_vs_paper", "--")))])
     head = ["profile", "$N$", "$D/\\langle d\\rangle$", "$\\Delta t/\\Delta t_c$",
             "$v\\sqrt{s}$ [m/s]", "$\\dot\\varepsilon$ [1/s]", "max.\\ error [\\%]",
-            "largest", "verdict"]
-    return tabular("lrrrrrrll", head, rows)
+            "largest", "verdict", "vs.\\ paper [\\%]", "verdict"]
+    return tabular("lrrrrrrllrl", head, rows)
 
 
 def setting_cell(control, r):

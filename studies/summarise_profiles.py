@@ -21,7 +21,10 @@ compress_strain_rate_est, skin_over_dmin, for each control C: C_factor, C_in_ran
 measured settings) and for each headline output X: C_X_error (signed, the study's) and C_X_error_se, then max_abs_error_pct, worst
 (control:output), within_5pct (every |error| <= 5 %), verdict: "within" when every |error| + 2 se
 <= 5 %, "exceeds" when some |error| - 2 se > 5 % (listed in `exceeds`), else "unresolved" (the
-seeds cannot tell; listed in `unresolved`), and the measured wall time per case run where run files are given
+seeds cannot tell; listed in `unresolved`); the same against the profile `paper` (the
+difference of the study's errors at the two profiles' settings, control by control: what a
+profile loses relative to the paper's set-up): max_abs_diff_vs_paper_pct, verdict_vs_paper,
+exceeds_vs_paper, and the measured wall time per case run where run files are given
 (wall_time_case_s: mean over the given runs of that profile).
 
 Snakemake script (rule profile_table), or:
@@ -109,7 +112,14 @@ def measured_range(g, factor):
     return bool(f.min() * (1 - 1e-9) <= factor <= f.max() * (1 + 1e-9))
 
 
-def table(config, errors, runs=None):
+def verdict(diffs):
+    """diffs: [(what, error, standard error)] -> (verdict, exceeding, unresolved)."""
+    exceeds = [w for w, e, se in diffs if abs(e) - 2 * se > TOLERANCE]
+    unresolved = [w for w, e, se in diffs if abs(e) - 2 * se <= TOLERANCE < abs(e) + 2 * se]
+    return ("exceeds" if exceeds else ("unresolved" if unresolved else "within")), exceeds, unresolved
+
+
+def table(config, errors, runs=None, compare_to="paper"):
     runs = runs or {}
     study_profile = str((config.get("fidelity") or {}).get("profile") or config["profile"])
     base = {"scene": config["scene"], "stages": config["stages"]}
@@ -151,7 +161,29 @@ def table(config, errors, runs=None):
             walls = [float(Run(p).attrs["wall_time_s"]) for p in runs[name]]
             row["wall_time_case_s"] = float(np.mean(walls))
         rows.append(row)
-    return pd.DataFrame(rows)
+    t = pd.DataFrame(rows)
+    # Against the `compare_to` profile (the paper's set-up): what a profile loses relative to it,
+    # control by control (the errors both share, e.g. of the same time step, cancel).
+    if compare_to in set(t["profile"]):
+        ref = t.set_index("profile").loc[compare_to]
+        for i, row in t.iterrows():
+            diffs = []
+            for control in factors(s0, s0):
+                for x in OUTPUTS:
+                    key = f"{control}_{x}_error"
+                    if key not in t:
+                        continue
+                    same = math.isclose(float(row[f"{control}_factor"]),
+                                        float(ref[f"{control}_factor"]), rel_tol=1e-9)
+                    d = 0.0 if same else float(row[key]) - float(ref[key])
+                    se = 0.0 if same else math.hypot(float(row[key + "_se"]), float(ref[key + "_se"]))
+                    diffs.append((f"{control}:{x}", d, se))
+            v, ex, un = verdict(diffs)
+            t.loc[i, f"max_abs_diff_vs_{compare_to}_pct"] = 100 * max((abs(d) for _, d, _ in diffs),
+                                                                      default=0.0)
+            t.loc[i, f"verdict_vs_{compare_to}"] = v
+            t.loc[i, f"exceeds_vs_{compare_to}"] = " ".join(ex)
+    return t
 
 
 def write(out, config, errors_csv, runs=None):
@@ -177,8 +209,8 @@ def main(argv):
         runs.setdefault(name, []).append(path)
     t = write(a.out, yaml.safe_load(Path(a.config).read_text()), a.errors, runs)
     cols = ["profile", "particles", "die_over_d", "dt_fraction", "v_sqrt_s_m_s",
-            "compress_strain_rate_est", "max_abs_error_pct", "worst", "within_5pct", "verdict",
-            "exceeds"]
+            "compress_strain_rate_est", "max_abs_error_pct", "worst", "verdict",
+            "max_abs_diff_vs_paper_pct", "verdict_vs_paper"]
     if "wall_time_case_s" in t:
         cols.append("wall_time_case_s")
     print(t[cols].to_string(index=False))

@@ -207,3 +207,20 @@ def test_profile_table_from_the_study(study):
     assert set(t["verdict"]) <= {"within", "exceeds", "unresolved"}
     assert (t.set_index("profile").loc["paper", "particle_count_factor"]
             > t.set_index("profile").loc["smoke", "particle_count_factor"])
+
+
+def test_profiles_compared_with_paper_cancel_shared_errors():
+    sys.path.insert(0, str(REPO / "studies"))
+    import summarise_profiles as sp
+    config = yaml.safe_load((REPO / "studies/config.yaml").read_text())
+    # a time-step error every profile shares (same fraction) cancels against the paper profile
+    shared = _errors("time_step", [0.25, 1.0], 0.25, [0.0, 0.2], se=0.01)
+    t = sp.table(config, shared).set_index("profile")
+    assert (t["verdict"] == "exceeds").all()
+    assert (t["verdict_vs_paper"] == "within").all()
+    # a die-size error: smoke (7 d) is far from the paper's 20 d, which is the reference
+    size = _errors("particle_count", [1.0, 2.0, 2.857], 2.857, [0.3, 0.1, 0.0], se=0.01)
+    t = sp.table(config, size).set_index("profile")
+    assert t.loc["smoke", "verdict_vs_paper"] == "exceeds"
+    assert t.loc["paper", "verdict_vs_paper"] == "within"
+    assert t.loc["smoke", "max_abs_diff_vs_paper_pct"] == pytest.approx(30.0)
