@@ -53,7 +53,10 @@ fidelity:
   controls:
     time_step:
       label: "time step / critical step"
-      keys: [[time_step, fraction]]
+      # the relaxation is a number of steps: scaled by 1/factor, it lasts the same time
+      keys: [[time_step, fraction], [stages, relax, steps]]
+      powers: [1, -1]
+      integer: [false, true]
       factors: [0.25, 0.5, 1.0, 2.0, 4.0]
       reference: 0.25
     mass_scaling:
