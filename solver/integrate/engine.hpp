@@ -224,7 +224,6 @@ class Engine final : public EngineBase {
     if constexpr (A::kLoading) {
       const std::size_t np = list_.size();
       fpair_.assign(np, Vec3::Zero());
-      contrib_.assign(np, 0);
       if constexpr (Law::kTorque) arm_.assign(np, Vec3::Zero());
       if constexpr (Law::kMoments) {
         mi_.assign(np, Vec3::Zero());
@@ -341,7 +340,6 @@ class Engine final : public EngineBase {
     hist_.assign(np, History{});
     active_.assign(np, 0);
     fpair_.resize(np);
-    contrib_.resize(np);
     if constexpr (Law::kTorque) arm_.resize(np);
     if constexpr (Law::kMoments) {
       mi_.resize(np);
@@ -425,7 +423,6 @@ class Engine final : public EngineBase {
                                                     p.v[b], p.w[a], p.w[b], list_.m_star[k]);
             fpair_[k] = Law::eval_separated(g, pp_, hist_[k]).f;
             active_[k] = Law::bridged(hist_[k]);
-            contrib_[k] = 1;
             if constexpr (Law::kTorque) arm_[k].setZero();
             if constexpr (Law::kMoments) {
               mi_[k].setZero();
@@ -439,7 +436,6 @@ class Engine final : public EngineBase {
           active_[k] = 0;
         }
         fpair_[k].setZero();
-        contrib_[k] = 0;
         if constexpr (Law::kTorque) arm_[k].setZero();
         if constexpr (Law::kMoments) {
           mi_[k].setZero();
@@ -451,7 +447,6 @@ class Engine final : public EngineBase {
                                               p.w[a], p.w[b], list_.m_star[k]);
       const PairForce pf = Law::eval(g, pp_, hist_[k], dt);
       active_[k] = 1;
-      contrib_[k] = 1;
       fpair_[k] = pf.f;
       if constexpr (Law::kTorque) arm_[k] = pf.arm;
       if constexpr (Law::kMoments) {
@@ -481,17 +476,13 @@ class Engine final : public EngineBase {
     for (std::size_t i = 0; i < n; ++i) {
       Vec3 f = p.m[i] * g;
       Vec3 arm = Vec3::Zero(), mom = Vec3::Zero();
-      // listed pairs that neither touch nor hold a bridge carry zeros: skipped (most of a loose
-      // bed's list, a third of a dense one's), the sums are the same
       for (Index k = list_.first_start[i]; k < list_.first_start[i + 1]; ++k) {
-        if (!contrib_[k]) continue;
         f += fpair_[k];
         if constexpr (Law::kTorque) arm += arm_[k];
         if constexpr (Law::kMoments) mom += mi_[k];
       }
       for (Index q = list_.second_start[i]; q < list_.second_start[i + 1]; ++q) {
         const Index k = list_.second_pair[q];
-        if (!contrib_[k]) continue;
         f -= fpair_[k];
         if constexpr (Law::kTorque) arm += arm_[k];
         if constexpr (Law::kMoments) mom += mj_[k];
@@ -595,7 +586,6 @@ class Engine final : public EngineBase {
   std::vector<History> hist_;
   std::vector<std::uint8_t> active_;
   std::vector<Vec3> fpair_, arm_, mi_, mj_, roll_;
-  std::vector<std::uint8_t> contrib_;  // the pair wrote a force this step (contact or bridge)
   std::vector<Real> obs_fn_, obs_ft_, obs_ov_, obs_e_;
   // per wall: histories and contact flags per particle; forces per candidate
   std::vector<History> wall_hist_[Walls::kCount];
