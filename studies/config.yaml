@@ -4,7 +4,11 @@
 # Numbers with an exponent need a sign in it (9.0e+9, not 9.0e9): Snakemake reads this file
 # as YAML 1.1, which takes 9.0e9 for a string. make_scene.py refuses such strings.
 
-profile: smoke          # fidelity profile of the default targets; --config profile=paper
+# Fidelity profile of the default targets; --config profile=smoke for the quick one. Chosen by
+# the accuracy-cost study (tables/profiles.csv): the cheapest profile whose headline outputs stay
+# within 5 % of the paper profile's -- smoke (7 mean diameters) and preview (12) lose 13-26 % of
+# the consolidation pressure and 20-40 % of the peak strain / broken-bond fraction to the small die.
+profile: paper
 results: results        # base directory of every output; --config results=DIR
 
 # Cases of the paper: the prescribed packing fraction at the end of die compaction.

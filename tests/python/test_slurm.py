@@ -22,7 +22,9 @@ from collections import Counter
 from pathlib import Path
 
 import pytest
+import yaml
 
+from test_pipeline import SMALL_STUDIES
 from conftest import REPO, tool_env
 
 SEARCH_PATH = "/usr/sbin:/usr/bin:/sbin:/bin:" + os.environ.get("PATH", "")
@@ -320,6 +322,9 @@ def _jobcomp_records(path):
 
 def test_smoke_pipeline_runs_every_job_through_slurm(slurm_cluster, dem, tmp_path):
     results = tmp_path / "results"
+    # the smoke profile, with the accuracy-cost study and the stability map kept small
+    small = tmp_path / "small_studies.yaml"
+    small.write_text(yaml.safe_dump(SMALL_STUDIES))
     side = tmp_path / "two_threads"
     side.mkdir()
     (side / "Snakefile").write_text(TWO_THREAD_SNAKEFILE)
@@ -333,7 +338,8 @@ def test_smoke_pipeline_runs_every_job_through_slurm(slurm_cluster, dem, tmp_pat
     try:
         proc = subprocess.run(
             [sys.executable, "-m", "snakemake", "all", "--profile", "profiles/slurm",
-             "--config", f"results={results}"],
+             "--configfile", "studies/config.yaml", str(small),
+             "--config", "profile=smoke", f"results={results}"],
             cwd=REPO, env=slurm_cluster.env, capture_output=True, text=True,
             timeout=PIPELINE_TIMEOUT_S,
         )
