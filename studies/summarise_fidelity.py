@@ -26,8 +26,9 @@ fidelity.csv, one row per control and factor (seeds pooled):
   such setting of its control, by cost_s).
 
 Snakemake script (rule fidelity_table), or:
-    /usr/bin/python3 studies/summarise_fidelity.py RUNS.csv ERRORS.csv ROWS.json
-with ROWS.json a list of {control, factor, seed, run, reference}.
+    /usr/bin/python3 studies/summarise_fidelity.py RUNS.csv ERRORS.csv ROWS.json [CONFIG.yaml]
+with ROWS.json a list of {control, factor, seed, run, reference} (the controls' keys from
+CONFIG.yaml, default studies/config.yaml).
 """
 import json
 import math
@@ -172,10 +173,13 @@ def write(runs_csv, errors_csv, rows, first_keys=None):
 
 
 def main(argv):
-    if len(argv) != 3:
+    if len(argv) not in (3, 4):
         sys.exit(__doc__)
     rows = json.loads(Path(argv[2]).read_text())
-    runs, errs = write(argv[0], argv[1], rows)
+    import yaml  # noqa: PLC0415 (the command line reads the controls' keys from the config)
+    config = yaml.safe_load(Path(argv[3] if len(argv) == 4 else _HERE / "config.yaml").read_text())
+    first_keys = {n: c["keys"][0] for n, c in config.get("fidelity", {}).get("controls", {}).items()}
+    runs, errs = write(argv[0], argv[1], rows, first_keys)
     print(errs.to_string(index=False))
 
 
