@@ -6,8 +6,9 @@
 
 # Fidelity profile of the default targets; --config profile=smoke for the quick one. Chosen by
 # the accuracy-cost study (tables/profiles.csv): the cheapest profile whose headline outputs stay
-# within 5 % of the paper profile's -- smoke (7 mean diameters) and preview (12) lose 13-26 % of
-# the consolidation pressure and 20-40 % of the peak strain / broken-bond fraction to the small die.
+# within 5 % of the paper profile's. At their die sizes (7 and 12 mean diameters against 20) smoke
+# and preview read the consolidation pressure 26 % and 11 % high and the peak strain 22 % and 19 %
+# high (docs/figures/profiles.csv).
 profile: paper
 results: results        # base directory of every output; --config results=DIR
 
