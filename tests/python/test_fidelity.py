@@ -40,8 +40,8 @@ OVERLAY = {
         "seeds": [1, 2],
         "controls_in_study": ["time_step", "skin"],
         "controls": {
-            "time_step": {"keys": [["time_step", "fraction"]], "factors": [0.5, 1.0],
-                          "reference": 0.5},
+            "time_step": {"keys": [["time_step", "fraction"]], "powers": [1],
+                          "integer": [False], "factors": [0.5, 1.0], "reference": 0.5},
             "skin": {"keys": [["neighbor", "skin"]], "factors": [1.0, 2.0], "reference": 2.0},
         },
     },
