@@ -16,7 +16,6 @@ Snakemake script (rule paper_fidelity_tables), or:
 (the study's case is taken to be 1 and its profile smoke from the command line)
 """
 import math
-import os
 import sys
 from pathlib import Path
 
@@ -28,7 +27,7 @@ else:
     _HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(_HERE))
 
-from make_tables import Macros, camel, fmt, tabular, tex_escape  # noqa: E402
+from make_tables import Macros, camel, fmt, tabular, tex_escape, write_files  # noqa: E402
 
 OUTPUTS = (
     ("consolidation_pressure_pa", "$p_c$"),
@@ -168,10 +167,7 @@ def build(outdir, errors_csv, stability_csv=None, case="1", profile="smoke", pro
         "table_profiles.tex": (table_profiles(pd.read_csv(profiles_csv)) if profiles_csv
                                else "--\n"),
     }
-    for name, text in files.items():
-        tmp = outdir / (name + ".tmp")
-        tmp.write_text(text)
-        os.replace(tmp, outdir / name)
+    write_files(outdir, files)
     return m
 
 

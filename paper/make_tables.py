@@ -616,11 +616,16 @@ def build(outdir, profile, case_paths, sweeps=(), reference=None):
                                        if reference else "reference"],
                                fidelity(first_run, first_row, reference)),
     }
-    for fname, text in files.items():
-        tmp = outdir / (fname + ".tmp")
-        tmp.write_text(text)
-        os.replace(tmp, outdir / fname)
+    write_files(outdir, files)
     return m
+
+
+def write_files(outdir, files):
+    """Each {name: text} to outdir/name through a temporary name, renamed when written."""
+    for fname, text in files.items():
+        tmp = Path(outdir) / (fname + ".tmp")
+        tmp.write_text(text)
+        os.replace(tmp, Path(outdir) / fname)
 
 
 def parse_args(argv):
