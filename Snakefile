@@ -7,6 +7,7 @@ PY = sys.executable
 
 include: "studies/common.smk"
 include: "solver/solver.smk"
+include: "studies/states.smk"
 include: "studies/compaction.smk"
 include: "studies/sweeps.smk"
 include: "studies/fidelity.smk"

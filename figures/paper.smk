@@ -70,7 +70,7 @@ rule fig11:
 
 # The paper's generated inputs: numbers (macros) and tables, from the case runs, the runs of
 # every sweep in `sweeps_in_all` and the manifests beside them (run times). The manifests of the
-# saved compactions the bond sweeps continue are inputs too: their stages' times are shown once.
+# runs that saved the states they continue are inputs too: their stages' times are shown once.
 rule paper_tables:
     input:
         unpack(
@@ -80,14 +80,7 @@ rule paper_tables:
                     f.replace("run.h5", "run.manifest.json")
                     for f in runs_in_all(wc) + all_sweep_runs(wc)
                 ],
-                "compacted": sorted(
-                    {
-                        f"{RESULTS}/{wc.profile}/compacted/case{SWEEPS[s]['case']}/"
-                        "run.manifest.json"
-                        for s in SWEEPS_IN_ALL
-                        if sweep_reuses_compaction(s)
-                    }
-                ),
+                "states": state_manifests(wc),
                 **{f"sweep_{s}": sweep_run_files(wc.profile, s) for s in SWEEPS_IN_ALL},
             }
         ),

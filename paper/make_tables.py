@@ -17,11 +17,11 @@ manifest (run.manifest.json beside run.h5). Files written into OUTDIR:
                       the bonds made).
   table_sweeps.tex    tabular: the same per sweep point.
   table_runtimes.tex  tabular: per run the wall time of every stage, the total, threads,
-                      particles and resumes, from the manifests. A sweep point continues a saved
-                      compaction: its manifest repeats the stages of that compaction (and counts
-                      them in its total); here they are left out of the point's row and shown
-                      once, in the row of the compaction run (compacted/case<N>/run.manifest.json
-                      beside the saved state).
+                      particles and resumes, from the manifests. A case or sweep point continues
+                      saved states (the shared fill, fill/seed<S>/; its case's compaction,
+                      compacted/case<N>/seed<S>/): its manifest repeats their stages (and counts
+                      them in its total); here they are left out of its row and shown once, in
+                      the row of the run that saved the state (run.manifest.json beside it).
   table_params.tex    tabular: the physical parameters of case 1's run (the paper's Table 1).
   profile.tex         tabular: the fidelity of the profile against the reference set-up (the
                       first case's scene in the profile `paper`: N, D, mass scaling and the
@@ -215,12 +215,16 @@ def scene_value(scene, key):
     return node
 
 
-def inherited_stage_count(run):
-    """Number of leading stages a run took from a saved state (--start-from), else 0."""
-    text = run.attrs.get("started_from_scene")
-    if not text:
-        return 0
-    return len(yaml.safe_load(text).get("stages", []))
+def state_label(state):
+    """Row label of the run that saved `state`: results/<profile>/fill/seed<S>/state.h5 is a
+    shared fill, .../compacted/case<N>/seed<S>/state.h5 a compaction that later stages continue."""
+    parts = Path(state).parts
+    if "fill" in parts:
+        return f"fill ({tex_escape(Path(state).parent.name)})"
+    if "compacted" in parts:
+        i = parts.index("compacted")
+        return "compaction (" + ", ".join(tex_escape(x) for x in parts[i + 1:-1]) + ")"
+    return tex_escape(Path(state).parent.name)
 
 
 def summarise(run):
@@ -572,21 +576,27 @@ def build(outdir, profile, case_paths, sweeps=(), reference=None):
         for r in srows:
             entries_sweeps.append((sweep_value_cell(key, r["value"]), r["_run"]))
 
-    # Run times, from the manifests.
-    entries = [(f"case {tex_escape(run.case)}", manifest_of(run.path), 0) for run in runs]
+    # Run times, from the manifests: every run once with the stages it ran itself; a saved state
+    # a run continues (--start-from) adds the row of the run that saved it, once.
+    entries = []
     seen_states = set()
-    for label, run in entries_sweeps:
-        k = inherited_stage_count(run)
-        state = run.attrs.get("started_from_state")
-        if k and state and state not in seen_states:
+
+    def add_run(label, run_path):
+        m = manifest_of(run_path)
+        state = m.get("started_from_state")
+        if state and state not in seen_states:
             seen_states.add(state)
-            state_run = Path(state).with_name("run.h5")
             try:
-                entries.append((f"compaction for sweeps ({tex_escape(Path(state).parent.name)})",
-                                manifest_of(state_run), 0))
+                add_run(state_label(state), Path(state).with_name("run.h5"))
             except FileNotFoundError:
                 pass
-        entries.append((label, manifest_of(run.path), k))
+        first = int(m.get("stages_inherited", 0)) if state else 0
+        entries.append((label, m, first))
+
+    for run in runs:
+        add_run(f"case {tex_escape(run.case)}", run.path)
+    for label, run in entries_sweeps:
+        add_run(label, run.path)
     names, rt_rows, grand = runtime_rows(entries)
     m.add("RunCount", fmt_int(len(entries)))
     m.add("TotalWallTimeS", fmt(grand))

@@ -1,6 +1,12 @@
 # Helpers shared by all the .smk files: where outputs go and what the config tables hold.
 # Functions live here only; Snakemake's linter objects to functions mixed with rules.
 
+import os
+import sys
+
+sys.path.insert(0, os.path.join(workflow.basedir, "studies"))
+from make_scene import STAGE_ORDER, first_stage_touched  # noqa: E402
+
 RESULTS = str(config.get("results", "results")).rstrip("/")
 PROFILE = str(config["profile"])
 # --config passes values as strings; YAML keys of `cases` are ints. Key everything by str.
@@ -16,6 +22,7 @@ for _c in CASES_IN_ALL:
 wildcard_constraints:
     profile="[A-Za-z0-9_-]+",
     case="[0-9]+",
+    seed="[0-9]+",
 
 
 def case_dir(profile, case):
@@ -53,6 +60,75 @@ def run_threads(wildcards):
 
 def table_file(profile, name):
     return f"{RESULTS}/{profile}/tables/{name}"
+
+
+# ---- saved states: one fill per seed, one compaction per case and seed ----------------------------
+# A run continues (--start-from) the latest saved state its changes leave alone: the fill of its
+# seed (fill/seed<S>/, the stages up to the fill) unless it changes the particles, the physics or
+# the fill; its case's compaction (compacted/case<N>/seed<S>/, the stages before bonding) unless
+# it changes a stage before bonding. The solver refuses a state that does not fit the scene, and
+# the continued run has the bits of the run that does every stage itself.
+
+def case_shares_fill(case):
+    """A case's fill is the profile's fill of its seed unless the case row overlays the scene
+    or the fill stage."""
+    row = CASES[str(case)]
+    return not row.get("scene") and not (row.get("stages") or {}).get("fill")
+
+
+def fill_state_file(profile, seed):
+    return f"{RESULTS}/{profile}/fill/seed{seed}/state.h5"
+
+
+def compacted_state_file(profile, case, seed):
+    return f"{RESULTS}/{profile}/compacted/case{case}/seed{seed}/state.h5"
+
+
+def state_chain(profile, case, seed, paths=()):
+    """The saved states a run of `case` with `seed` continues, first to last, when it changes
+    the scene keys at `paths` (key paths as in the config; none for the case itself). Each
+    state's run continues the one before it; the run itself starts from the last."""
+    first = min((first_stage_touched(p) for p in paths), default=len(STAGE_ORDER))
+    chain = []
+    if first > 0 and case_shares_fill(case):
+        chain.append(fill_state_file(profile, seed))
+    if first > STAGE_ORDER.index("relax"):
+        chain.append(compacted_state_file(profile, case, seed))
+    return chain
+
+
+def start_option(wildcards, input):
+    """--start-from for a rule whose input `state` is the state it continues (or empty)."""
+    return f"--start-from {input.state}" if len(input.state) else ""
+
+
+def case_state(wildcards):
+    return state_chain(wildcards.profile, wildcards.case, profile_seed(wildcards.profile))[-1:]
+
+
+def compacted_start(wildcards):
+    """The fill a case's compaction continues (none when the case has a fill of its own)."""
+    if not case_shares_fill(wildcards.case):
+        return []
+    return [fill_state_file(wildcards.profile, wildcards.seed)]
+
+
+def seed_sets(wildcards):
+    return [(["seed"], int(wildcards.seed))]
+
+
+def first_case(wildcards):
+    """A case row for a scene of the fill only (a fill does not depend on the case)."""
+    return CASES[sorted(c for c in CASES if case_shares_fill(c))[0]]
+
+
+def state_manifests(wildcards):
+    """Manifests of the runs that saved the states of every case and sweep point in `all`."""
+    p, seed = wildcards.profile, profile_seed(wildcards.profile)
+    chains = [state_chain(p, c, seed) for c in CASES_IN_ALL]
+    chains += [state_chain(p, str(SWEEPS[s]["case"]), seed, [SWEEPS[s]["key"]])
+               for s in SWEEPS_IN_ALL]
+    return sorted({f.replace("state.h5", "run.manifest.json") for ch in chains for f in ch})
 
 
 # ---- sweeps ----------------------------------------------------------------------------------
@@ -93,21 +169,12 @@ def sweep_sets(wildcards):
     return [(list(SWEEPS[wildcards.sweep]["key"]), sweep_value(wildcards))]
 
 
-def sweep_reuses_compaction(sweep):
-    """A sweep over bond parameters continues its case's saved compaction; a sweep over anything
-    else (friction, a punch speed, ...) changes the compaction and runs every stage per point."""
-    return list(SWEEPS[sweep]["key"])[0] == "bonds"
-
-
 def sweep_state(wildcards):
-    if not sweep_reuses_compaction(wildcards.sweep):
-        return []
-    case = str(SWEEPS[wildcards.sweep]["case"])
-    return f"{RESULTS}/{wildcards.profile}/compacted/case{case}/state.h5"
-
-
-def sweep_start(wildcards, input):
-    return f"--start-from {input.state}" if sweep_reuses_compaction(wildcards.sweep) else ""
+    """The saved state a sweep point continues (see state_chain), or none."""
+    sw = SWEEPS[wildcards.sweep]
+    chain = state_chain(wildcards.profile, str(sw["case"]), profile_seed(wildcards.profile),
+                        [sw["key"]])
+    return chain[-1:]
 
 
 def sweep_run_files(profile, sweep):
@@ -215,6 +282,13 @@ def fidelity_case(wildcards):
 
 def fidelity_sets(wildcards):
     return [(["seed"], int(wildcards.seed))]
+
+
+def fidelity_state(wildcards):
+    """The saved state a setting continues: the fill or compaction of its seed that the
+    control's keys leave alone (state_chain)."""
+    paths = [] if wildcards.control == "base" else FIDELITY_CONTROLS[wildcards.control]["keys"]
+    return state_chain(wildcards.profile, str(FIDELITY["case"]), int(wildcards.seed), paths)[-1:]
 
 
 def fidelity_scales(wildcards):

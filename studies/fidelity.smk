@@ -1,10 +1,11 @@
 # Accuracy-cost study: case `fidelity.case` of the profile rerun with one fidelity control scaled
 # at a time (studies/config.yaml, `fidelity`), several seeds per setting; a table of every run,
-# one of the errors against each control's reference setting, and Fig. 12.
+# one of the errors against each control's reference setting, and Fig. 12. A setting continues
+# the fill or compaction of its seed that its control leaves alone (studies/states.smk); its cost
+# (CPU time) counts the runs it continues.
 
 wildcard_constraints:
     control="[A-Za-z0-9_]+",
-    seed="[0-9]+",
 
 
 rule fidelity_scene:
@@ -28,18 +29,21 @@ rule fidelity_scene:
 rule fidelity_run:
     input:
         scene=f"{RESULTS}/{{profile}}/fidelity/{{control}}/{{point}}/seed{{seed}}/scene.yaml",
+        state=fidelity_state,
         solver="build/dem",
     output:
         run=f"{RESULTS}/{{profile}}/fidelity/{{control}}/{{point}}/seed{{seed}}/run.h5",
         manifest=f"{RESULTS}/{{profile}}/fidelity/{{control}}/{{point}}/seed{{seed}}/run.manifest.json",
+    params:
+        start=start_option,
     threads: run_threads
     log:
         f"{RESULTS}/{{profile}}/fidelity/{{control}}/{{point}}/seed{{seed}}/run.log",
     conda:
         "../envs/build.yaml"
     shell:
-        "{input.solver} run {input.scene} -o {output.run} --threads {threads} --quiet --resume "
-        "> {log} 2>&1"
+        "{input.solver} run {input.scene} -o {output.run} {params.start} --threads {threads} "
+        "--quiet --resume > {log} 2>&1"
 
 
 # fidelity_runs.csv: one row per run (control, factor, seed, headline outputs, cost);

@@ -46,6 +46,19 @@ def check_numbers(node, where="scene"):
 PREFIX_STAGES = ("fill", "compact", "unload", "relax")
 
 
+def first_stage_touched(path):
+    """Index in STAGE_ORDER of the first stage a change of the scene key at `path` alters:
+    [stages, <type>, key] its stage, [bonds, ...] the bond stage, any other key (the particles,
+    the physics, the seed, the time step ...) the fill. A run with such a change can continue a
+    saved state of the stages before it (the solver checks that the state fits)."""
+    path = list(path)
+    if path and path[0] == "stages" and len(path) == 3 and path[1] in STAGE_ORDER:
+        return STAGE_ORDER.index(path[1])
+    if path and path[0] == "bonds":
+        return STAGE_ORDER.index("bond")
+    return 0
+
+
 def _parent(scene, path, create):
     """The mapping that holds path[-1]. [stages, <type>, key] names a key of the stage of that
     type in the scene's stage list (every stage of that type)."""
@@ -91,21 +104,27 @@ def build_scene(base, profile, case, prefix=False, sets=(), scales=()):
     """base: {'scene', 'stages'} of the config; profile: one entry of `profiles`;
     case: one row of `cases` (target_packing, optionally its own scene/stages overlays).
     prefix: only the stages before bonding, without bonds (a run whose end state the points of a
-    sweep continue); sets: (key path, value) pairs applied last (a sweep point); scales:
-    dicts {path, factor, power (1), integer (false)} applied after them (a fidelity setting)."""
+    sweep continue), or the name of the last stage to keep ("fill": the shared fill);
+    sets: (key path, value) pairs applied last (a sweep point); scales: dicts {path, factor,
+    power (1), integer (false)} applied after them (a fidelity setting)."""
     scene = merge(merge(base["scene"], profile.get("scene")), case.get("scene"))
     stage_settings = merge(merge(base["stages"], profile.get("stages")), case.get("stages"))
     unknown = set(stage_settings) - set(STAGE_ORDER)
     if unknown:
         raise ValueError(f"unknown stage(s) {sorted(unknown)}; known: {list(STAGE_ORDER)}")
     stage_settings["compact"]["target_packing"] = case["target_packing"]
-    order = PREFIX_STAGES if prefix else STAGE_ORDER
+    if isinstance(prefix, str):
+        if prefix not in STAGE_ORDER:
+            raise ValueError(f"prefix {prefix!r} is not a stage; stages: {list(STAGE_ORDER)}")
+        order = STAGE_ORDER[: STAGE_ORDER.index(prefix) + 1]
+    else:
+        order = PREFIX_STAGES if prefix else STAGE_ORDER
     scene["stages"] = [
         {"type": name, **(stage_settings[name] or {})}
         for name in order
         if name in stage_settings
     ]
-    if prefix:
+    if prefix and "bond" not in order:
         scene.pop("bonds", None)
     for path, value in sets:
         set_key(scene, list(path), value)
@@ -152,7 +171,7 @@ def run_from_snakemake(sm):
                 sm.params.base,
                 sm.params.profile,
                 sm.params.case,
-                prefix=bool(getattr(sm.params, "prefix", False)),
+                prefix=getattr(sm.params, "prefix", False),
                 sets=getattr(sm.params, "sets", ()),
                 scales=getattr(sm.params, "scales", ()),
             )

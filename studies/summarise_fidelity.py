@@ -13,10 +13,12 @@ fidelity_runs.csv, one row per run:
                                        of the unconfined compression: I = rate d_mean sqrt(rho/sigma_c)
   particles, die_over_d, skin_over_dmin
   steps, particle_steps, wall_time_s   every stage's steps, times particles; the run's wall time
-  cpu_time_s, threads                  the run's CPU time (all threads) and thread count
+  cpu_time_s, threads                  the run's CPU time (all threads; with the runs whose saved
+                                       fill or compaction it continues) and thread count
   cost_s                               the CPU time of a one-thread run (its wall time on an idle
                                        core, and unlike the wall time not inflated when other work
-                                       shares the machine), else the wall time
+                                       shares the machine), else the wall time: the cost of the
+                                       result as if it were run alone, shared stages included
 
 fidelity.csv, one row per control and factor (seeds pooled):
   n_seeds, setting, the measures above as seed means (wall_time_s, cost_s ...) and for each output X:

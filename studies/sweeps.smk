@@ -1,45 +1,11 @@
-# Sweeps: a table in config.yaml. A sweep over bond parameters runs one compaction per case (a
-# run of the stages before bonding that saves its end state), continued by every sweep point with
-# its own bonds and unconfined compression; any other sweep runs every stage per point.
+# Sweeps: a table in config.yaml. A sweep point continues the latest saved state its key leaves
+# alone (studies/states.smk): a sweep over bond parameters or the unconfined compression continues
+# its case's compaction, so it never recompacts; one over a later stage of the die compaction
+# continues the shared fill; one over the particles or the physics runs every stage per point.
 
 wildcard_constraints:
     sweep="[A-Za-z0-9_]+",
     point="[-+.0-9eE]+",
-
-
-rule compacted_scene:
-    output:
-        scene=f"{RESULTS}/{{profile}}/compacted/case{{case}}/scene.yaml",
-    params:
-        base=scene_base,
-        profile=profile_settings,
-        case=case_settings,
-        prefix=True,
-        what=lambda wc: f"profile {wc.profile}, case {wc.case}, stages before bonding",
-    log:
-        f"{RESULTS}/{{profile}}/compacted/case{{case}}/scene.log",
-    conda:
-        "../envs/python.yaml"
-    script:
-        "make_scene.py"
-
-
-rule compacted_state:
-    input:
-        scene=f"{RESULTS}/{{profile}}/compacted/case{{case}}/scene.yaml",
-        solver="build/dem",
-    output:
-        run=f"{RESULTS}/{{profile}}/compacted/case{{case}}/run.h5",
-        manifest=f"{RESULTS}/{{profile}}/compacted/case{{case}}/run.manifest.json",
-        state=f"{RESULTS}/{{profile}}/compacted/case{{case}}/state.h5",
-    threads: run_threads
-    log:
-        f"{RESULTS}/{{profile}}/compacted/case{{case}}/run.log",
-    conda:
-        "../envs/build.yaml"
-    shell:
-        "{input.solver} run {input.scene} -o {output.run} --save-state {output.state} "
-        "--threads {threads} --quiet --resume > {log} 2>&1"
 
 
 rule sweep_scene:
@@ -68,7 +34,7 @@ rule sweep_run:
         run=f"{RESULTS}/{{profile}}/sweeps/{{sweep}}/{{point}}/run.h5",
         manifest=f"{RESULTS}/{{profile}}/sweeps/{{sweep}}/{{point}}/run.manifest.json",
     params:
-        start=sweep_start,
+        start=start_option,
     threads: run_threads
     log:
         f"{RESULTS}/{{profile}}/sweeps/{{sweep}}/{{point}}/run.log",

@@ -58,7 +58,12 @@ void write_manifest(const RunRecord& run, const std::string& run_file) {
   j["started"] = str("started");
   j["finished"] = str("finished");
   j["wall_time_s"] = num("wall_time_s");
-  j["cpu_time_s"] = num("cpu_time_s");  // this process only (a resumed run: since the resume)
+  // both include the earlier processes of a resumed run and the runs whose states it continues
+  j["cpu_time_s"] = num("cpu_time_s");
+  if (!str("started_from_state").empty()) {
+    j["started_from_state"] = str("started_from_state");
+    j["stages_inherited"] = static_cast<long long>(num("stages_inherited"));
+  }
   j["resumed"] = static_cast<long long>(num("resumed"));
   if (num("resumed") > 0) {
     j["resumed_from"] = str("resumed_from");

@@ -685,7 +685,8 @@ void Simulation::state(A& a, RunRecord& rec) {
   a.io(sys_.particle); a.io(sys_.walls); a.io(sys_.loads); a.io(sys_.gravity); a.io(sys_.time);
   a.io(sys_.step); a.io(sys_.mass_scaling); a.io(sys_.local_damping);
   a.io(volume_); a.io(reach_); a.io(d_mean_); a.io(primed_); a.io(h0_); a.io(area0_);
-  a.io(started_); a.io(wall_prior_); a.io(resumes_);
+  a.io(started_); a.io(wall_prior_); a.io(cpu_prior_); a.io(resumes_);
+  a.io(started_from_); a.io(started_from_sha_); a.io(started_from_scene_); a.io(stages_inherited_);
   StageRun& c = cur_;
   a.io(c.index); a.io(c.begun); io_record(a, c.r); a.io(c.dt);
   a.io(c.cs.rayleigh); a.io(c.cs.contact); a.io(c.cs.bond); a.io(c.cs.dt_crit); a.io(c.cs.limiting);
@@ -712,16 +713,18 @@ void Simulation::write_checkpoint(RunRecord& rec) {
   namespace fs = std::filesystem;
   const double t = now_s();
   // this stage's wall time so far goes into the state
-  const double wall_stage = cur_.wall_before, wall_run = wall_prior_;
+  const double wall_stage = cur_.wall_before, wall_run = wall_prior_, cpu_run = cpu_prior_;
   const std::vector<double> times_stage = cur_.times_before;
   cur_.wall_before += t - stage_wall_start_;
   wall_prior_ += t - wall_start_;
+  cpu_prior_ += process_cpu_s();
   cur_.times_before = stage_times();
   ArchiveOut a;
   state(a, rec);
   engine_->save(a);
   cur_.wall_before = wall_stage;
   wall_prior_ = wall_run;
+  cpu_prior_ = cpu_run;
   cur_.times_before = times_stage;
   struct AddTime {
     double& acc;
@@ -797,6 +800,8 @@ void Simulation::start_from(const std::string& path) {
       throw CheckpointError(fmt::format("{}: the saved run made its bonds already", path));
   started_from_ = path;
   started_from_sha_ = saved_scene_sha_;
+  started_from_scene_ = saved_scene_;
+  stages_inherited_ = static_cast<long>(done);
   resumes_ = 0;
   resumed_from_.clear();
 }
@@ -903,14 +908,15 @@ RunRecord Simulation::run() {
                    {"capillary_s_min", scene_.capillary == "off" ? 0.0 : scene_.s_min},
                    {"seed", double(scene_.seed)},
                    {"wall_time_s", wall},
-                   {"cpu_time_s", process_cpu_s()},
+                   {"cpu_time_s", cpu_prior_ + process_cpu_s()},
                    {"particles", double(sys_.p.size())},
                    {"die_diameter", scene_.die_diameter},
                    {"resumed", double(resumes_)},
                    {"checkpoints_written", double(checkpoints_written_)}};
   if (!started_from_.empty()) {
     rec.str_attrs["started_from_state"] = started_from_;
-    rec.str_attrs["started_from_scene"] = saved_scene_;
+    rec.str_attrs["started_from_scene"] = started_from_scene_;
+    rec.num_attrs["stages_inherited"] = double(stages_inherited_);
   }
   if (resumes_ > 0) {
     rec.str_attrs["resumed_from"] = resumed_from_;

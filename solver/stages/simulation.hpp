@@ -114,10 +114,16 @@ class Simulation {
   RunRecord rec_;
   std::string started_;
   double wall_prior_ = 0;  // wall time of the run before the last restart [s]
+  // CPU time of the processes before this one: earlier runs of a resumed run, and the runs whose
+  // saved states it continues (--start-from), every thread [s]
+  double cpu_prior_ = 0;
   long resumes_ = 0, checkpoints_written_ = 0, last_ckpt_step_ = 0, resumed_at_step_ = 0;
   double last_ckpt_wall_ = 0;
   std::string resumed_from_, resumed_stage_;
   std::string saved_scene_, saved_scene_sha_, started_from_, started_from_sha_;
+  // the scene of the state this run continues, and how many of its stages that state had done
+  std::string started_from_scene_;
+  long stages_inherited_ = 0;
 };
 
 }  // namespace dem

@@ -1,9 +1,11 @@
+import json
 import os
 import signal
 import subprocess
 import sys
 import time
 
+import h5py
 import numpy as np
 import pandas as pd
 import pytest
@@ -90,6 +92,32 @@ def test_smoke_profile_end_to_end(dem, tmp_path):
     for case_dir in (tmp_path / "smoke" / f"case{c}" for c in cases):
         assert (case_dir / "run.manifest.json").is_file() and (case_dir / "run.xmf").is_file()
 
+    # One fill for every case (same seed and physics): each case continues its own compaction,
+    # which continues the shared fill; the case file still holds every stage, the fill's bits
+    # among them, and counts the CPU time of the runs it continues.
+    fills = sorted(p.parent.name for p in (tmp_path / "smoke" / "fill").glob("*/state.h5"))
+    assert fills == ["seed1"], fills
+    fill_run = tmp_path / "smoke" / "fill" / "seed1" / "run.h5"
+    with h5py.File(fill_run) as f:
+        fill_packing = f["timeseries/fill/packing"][()]
+        fill_cpu = float(f.attrs["cpu_time_s"])
+    for c in cases:
+        m = json.loads((tmp_path / "smoke" / f"case{c}" / "run.manifest.json").read_text())
+        compacted = tmp_path / "smoke" / "compacted" / f"case{c}" / "seed1"
+        assert m["started_from_state"] == str(compacted / "state.h5")
+        assert m["stages_inherited"] == 4
+        assert [s["type"] for s in m["stages"]] == ["fill", "compact", "unload", "relax", "bond",
+                                                    "compress"]
+        mc = json.loads((compacted / "run.manifest.json").read_text())
+        assert mc["started_from_state"] == str(fill_run.with_name("state.h5"))
+        assert mc["stages_inherited"] == 1
+        assert m["cpu_time_s"] > mc["cpu_time_s"] > fill_cpu > 0
+        with h5py.File(tmp_path / "smoke" / f"case{c}" / "run.h5") as f:
+            assert np.array_equal(f["timeseries/fill/packing"][()], fill_packing)
+    runtimes = (tmp_path / "smoke" / "paper" / "generated" / "table_runtimes.tex").read_text()
+    assert runtimes.count("fill (seed1)") == 1, runtimes
+    assert runtimes.count("compaction (case1, seed1)") == 1, runtimes
+
     # Up to date; a change to one figure script reruns that figure and the paper, nothing else.
     again = snakemake("-n", *cfg, "--config", "profile=smoke", f"results={tmp_path}", timeout=300)
     assert again.returncode == 0 and "Nothing to be done" in again.stdout + again.stderr, again.stderr
@@ -127,29 +155,44 @@ def test_added_case_row_yields_new_targets(tmp_path):
 
 
 def test_added_sweep_table_yields_new_targets(tmp_path):
-    """A sweep is a table: a particle-wall friction sweep (which changes the compaction, so each
-    point runs every stage) and a bond Young's modulus sweep (which continues case 1's saved
-    compaction) each give their scene and run jobs and their table."""
+    """A sweep is a table: a particle-wall friction sweep (which changes the fill, so each point
+    runs every stage), a die-compaction speed sweep (which continues the shared fill) and a bond
+    Young's modulus sweep (which continues case 1's saved compaction) each give their scene and
+    run jobs and their table, and no saved state more than the cases need."""
     extra = tmp_path / "extra.yaml"
     extra.write_text(yaml.safe_dump({
         "sweeps": {
             "wall_friction": {"case": 1, "key": ["contact", "friction_wall"], "values": [0.1, 0.3]},
+            "compact_speed": {"case": 1, "key": ["stages", "compact", "velocity"],
+                              "values": [2.0e-6, 1.0e-5]},
             "bond_modulus": {"case": 1, "key": ["bonds", "youngs_modulus"], "values": [1.0e8, 4.0e8]},
         },
-        "sweeps_in_all": ["wall_friction", "bond_modulus"],
+        "sweeps_in_all": ["wall_friction", "compact_speed", "bond_modulus"],
     }))
     base = snakemake("-n", "--config", f"results={tmp_path}/r", timeout=300)
     assert base.returncode == 0, base.stdout + base.stderr
-    more = snakemake("-n", "--configfile", str(extra), "--config", f"results={tmp_path}/r",
+    more = snakemake("-n", "-p", "--configfile", str(extra), "--config", f"results={tmp_path}/r",
                      timeout=300)
     assert more.returncode == 0, more.stdout + more.stderr
     for target in ("sweeps/wall_friction/0.3/run.h5", "sweeps/bond_modulus/4e+08/run.h5",
-                   "tables/sweep_wall_friction.csv", "tables/sweep_bond_modulus.csv"):
+                   "sweeps/compact_speed/1e-05/run.h5", "tables/sweep_wall_friction.csv",
+                   "tables/sweep_bond_modulus.csv", "tables/sweep_compact_speed.csv"):
         assert target in more.stdout, target
-    # four new points (the paper's own sweeps stay: the paper shows them)
-    assert more.stdout.count("rule sweep_run") == base.stdout.count("rule sweep_run") + 4
-    # the bond sweep continues case 1's one saved compaction; the friction sweep needs none
-    assert more.stdout.count("rule compacted_state") == base.stdout.count("rule compacted_state") == 1
+    # six new points (the paper's own sweeps stay: the paper shows them)
+    assert more.stdout.count("rule sweep_run") == base.stdout.count("rule sweep_run") + 6
+    # the saved states are the cases' own (one fill per seed, one compaction per case and seed)
+    for rule in ("rule compacted_state", "rule fill_state"):
+        assert more.stdout.count(rule) == base.stdout.count(rule) > 0, rule
+    commands = {line.split(" -o ")[1].split()[0]: line for line in more.stdout.splitlines()
+                if " run " in line and " -o " in line}
+    r = f"{tmp_path}/r/paper"
+    for point in ("0.1", "0.3"):
+        assert "--start-from" not in commands[f"{r}/sweeps/wall_friction/{point}/run.h5"]
+    for point in ("2e-06", "1e-05"):
+        assert f"--start-from {r}/fill/seed1/state.h5" in commands[f"{r}/sweeps/compact_speed/{point}/run.h5"]
+    for point in ("1e+08", "4e+08"):
+        assert (f"--start-from {r}/compacted/case1/seed1/state.h5"
+                in commands[f"{r}/sweeps/bond_modulus/{point}/run.h5"])
 
 
 def test_interrupted_run_resumes_when_rerun(dem, tmp_path):
@@ -181,3 +224,29 @@ def test_interrupted_run_resumes_when_rerun(dem, tmp_path):
         assert f.attrs["resumed"] == 1
         assert f.attrs["resumed_at_step"] >= 5000
     assert not ckpt.exists()  # the finished run removed it
+
+
+def test_a_fill_scene_is_the_same_for_every_case():
+    """The shared fill's scene (make_scene prefix "fill") is the fill of every case: the stages
+    up to the fill, no bonds, whatever case row builds it; and each key path names the first
+    stage it changes (what a run with that change may continue)."""
+    sys.path.insert(0, str(REPO / "studies"))
+    import make_scene
+
+    config = yaml.safe_load((REPO / "studies" / "config.yaml").read_text())
+    base = {"scene": config["scene"], "stages": config["stages"]}
+    profile = config["profiles"]["smoke"]
+    scenes = [make_scene.build_scene(base, profile, row, prefix="fill")
+              for row in config["cases"].values()]
+    assert all(s == scenes[0] for s in scenes)
+    assert [st["type"] for st in scenes[0]["stages"]] == ["fill"] and "bonds" not in scenes[0]
+    full = make_scene.build_scene(base, profile, config["cases"][1])
+    assert full["stages"][0] == scenes[0]["stages"][0] and "bonds" in full
+    order = make_scene.STAGE_ORDER
+    assert make_scene.first_stage_touched(["stages", "compress", "velocity"]) == order.index("compress")
+    assert make_scene.first_stage_touched(["bonds", "strength"]) == order.index("bond")
+    assert make_scene.first_stage_touched(["stages", "fill", "packing"]) == 0
+    for path in (["contact", "friction_wall"], ["seed"], ["time_step", "fraction"]):
+        assert make_scene.first_stage_touched(path) == 0, path
+    with pytest.raises(ValueError, match="not a stage"):
+        make_scene.build_scene(base, profile, config["cases"][1], prefix="bake")

@@ -1,6 +1,7 @@
 """A sweep point continues a saved compaction (--save-state, --start-from) instead of recompacting:
 the continued run ends in the same bits as the run that does every stage itself, and a state
 that does not fit the scene is refused (exit 4)."""
+import json
 import signal
 import subprocess
 import time
@@ -95,3 +96,43 @@ def test_a_mid_run_checkpoint_is_not_a_start_state(dem, tmp_path):
     p = run_dem(dem, "run", other, "-o", tmp_path / "out.h5", "--start-from", ckpt, "--quiet")
     assert p.returncode == 4
     assert "not a state saved at the end of a run" in p.stderr
+
+
+def test_continued_run_records_what_it_continued(made):
+    """A continued run names the state and how many stages it took from it, and its CPU time
+    counts the run that saved the state (the cost of the result, not of this process alone)."""
+    d, state = made
+    with h5py.File(d / "prefix.h5") as f:
+        saved_cpu = float(f.attrs["cpu_time_s"])
+    with h5py.File(d / "cont.h5") as f:
+        assert f.attrs["stages_inherited"] == 4
+        assert float(f.attrs["cpu_time_s"]) > saved_cpu > 0
+    m = json.loads((d / "cont.manifest.json").read_text())
+    assert m["started_from_state"] == str(state) and m["stages_inherited"] == 4
+    assert "started_from_state" not in json.loads((d / "direct.manifest.json").read_text())
+
+
+def test_resumed_continuation_keeps_its_origin(made, dem, tmp_path):
+    """A continued run killed after a checkpoint and resumed still says which state it continued
+    (the paper's run-time table counts its inherited stages once) and ends in the same bits."""
+    d, state = made
+    scene = write_scene(tmp_path, BONDED + "checkpoint:\n  every_steps: 2000\n")
+    out, ckpt = tmp_path / "out.h5", tmp_path / "c.h5"
+    args = [str(dem), "run", str(scene), "-o", str(out), "--start-from", str(state),
+            "--checkpoint", str(ckpt), "--resume", "--quiet"]
+    proc = subprocess.Popen(args)
+    t0 = time.monotonic()
+    while not ckpt.exists() and time.monotonic() - t0 < 60:
+        time.sleep(0.005)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert ckpt.exists() and not out.exists()
+    again = subprocess.run(args, capture_output=True, text=True, timeout=300)
+    assert again.returncode == 0, again.stderr
+    with h5py.File(out) as f:
+        assert f.attrs["resumed"] == 1
+        assert f.attrs["started_from_state"].decode() == str(state)
+        assert f.attrs["stages_inherited"] == 4
+    _, cont, _ = contents(d / "cont.h5")
+    _, resumed, _ = contents(out)
+    assert [n for n in cont if cont[n] != resumed.get(n)] == []
