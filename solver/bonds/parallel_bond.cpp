@@ -82,7 +82,17 @@ void BondSet::apply(Particles& p, Real dt, Real time, long step, Real top_z) {
     Vec3 fs = detail::rotate_into_plane(fs_[k], nm);
     Vec3 mb = detail::rotate_into_plane(mb_[k], nm);
     const Real half = 0.25 * (p.w[i] + p.w[j]).dot(nm) * dt;  // half the mean spin angle
-    const Real c = std::cos(half), sn = std::sin(half);
+    // A step turns a bond by a tiny angle (|w| dt ~ 1e-5): there the series are exact to rounding
+    // (next terms ~ half^6/720 and half^7/5040 < 1e-20) and save a sine and a cosine per bond.
+    Real c, sn;
+    if (std::abs(half) < 1e-3) {
+      const Real h2 = half * half;
+      c = 1 - h2 * (0.5 - h2 * (1.0 / 24));
+      sn = half * (1 - h2 * (1.0 / 6 - h2 * (1.0 / 120)));
+    } else {
+      c = std::cos(half);
+      sn = std::sin(half);
+    }
     auto spin = [&](Vec3& v) { v = c * v + sn * nm.cross(v); };
     if (half != 0) {
       spin(fs);
