@@ -715,10 +715,14 @@ void Simulation::write_checkpoint(RunRecord& rec) {
   // this stage's wall time so far goes into the state
   const double wall_stage = cur_.wall_before, wall_run = wall_prior_, cpu_run = cpu_prior_;
   const std::vector<double> times_stage = cur_.times_before;
-  cur_.wall_before += t - stage_wall_start_;
+  // a stage not begun (the state saved at the end of a run, --save-state) has spent nothing yet:
+  // the time since the clock's last restart belongs to the stage before it
+  if (cur_.begun) {
+    cur_.wall_before += t - stage_wall_start_;
+    cur_.times_before = stage_times();
+  }
   wall_prior_ += t - wall_start_;
   cpu_prior_ += process_cpu_s();
-  cur_.times_before = stage_times();
   ArchiveOut a;
   state(a, rec);
   engine_->save(a);

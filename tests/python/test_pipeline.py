@@ -112,6 +112,12 @@ def test_smoke_profile_end_to_end(dem, tmp_path):
         assert mc["started_from_state"] == str(fill_run.with_name("state.h5"))
         assert mc["stages_inherited"] == 1
         assert m["cpu_time_s"] > mc["cpu_time_s"] > fill_cpu > 0
+        # each stage's time is its own: the stages add up to no more than the run (with the
+        # runs it continues), the inherited ones are the saved run's
+        for man, before in ((mc, json.loads(fill_run.with_name("run.manifest.json").read_text())),
+                            (m, mc)):
+            assert sum(st["wall_time_s"] for st in man["stages"]) <= man["wall_time_s"]
+            assert man["stages"][: len(before["stages"])] == before["stages"]
         with h5py.File(tmp_path / "smoke" / f"case{c}" / "run.h5") as f:
             assert np.array_equal(f["timeseries/fill/packing"][()], fill_packing)
     runtimes = (tmp_path / "smoke" / "paper" / "generated" / "table_runtimes.tex").read_text()
