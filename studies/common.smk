@@ -102,8 +102,15 @@ def start_option(wildcards, input):
     return f"--start-from {input.state}" if len(input.state) else ""
 
 
+def case_seed(profile, case):
+    """The seed of a case's scene: the case row's own, else the profile's."""
+    own = (CASES[str(case)].get("scene") or {}).get("seed")
+    return int(own) if own is not None else profile_seed(profile)
+
+
 def case_state(wildcards):
-    return state_chain(wildcards.profile, wildcards.case, profile_seed(wildcards.profile))[-1:]
+    return state_chain(wildcards.profile, wildcards.case,
+                       case_seed(wildcards.profile, wildcards.case))[-1:]
 
 
 def compacted_start(wildcards):
@@ -124,9 +131,10 @@ def first_case(wildcards):
 
 def state_manifests(wildcards):
     """Manifests of the runs that saved the states of every case and sweep point in `all`."""
-    p, seed = wildcards.profile, profile_seed(wildcards.profile)
-    chains = [state_chain(p, c, seed) for c in CASES_IN_ALL]
-    chains += [state_chain(p, str(SWEEPS[s]["case"]), seed, [SWEEPS[s]["key"]])
+    p = wildcards.profile
+    chains = [state_chain(p, c, case_seed(p, c)) for c in CASES_IN_ALL]
+    chains += [state_chain(p, str(SWEEPS[s]["case"]), case_seed(p, SWEEPS[s]["case"]),
+                           [SWEEPS[s]["key"]])
                for s in SWEEPS_IN_ALL]
     return sorted({f.replace("state.h5", "run.manifest.json") for ch in chains for f in ch})
 
@@ -172,8 +180,8 @@ def sweep_sets(wildcards):
 def sweep_state(wildcards):
     """The saved state a sweep point continues (see state_chain), or none."""
     sw = SWEEPS[wildcards.sweep]
-    chain = state_chain(wildcards.profile, str(sw["case"]), profile_seed(wildcards.profile),
-                        [sw["key"]])
+    chain = state_chain(wildcards.profile, str(sw["case"]),
+                        case_seed(wildcards.profile, sw["case"]), [sw["key"]])
     return chain[-1:]
 
 

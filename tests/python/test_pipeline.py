@@ -146,18 +146,30 @@ def test_added_case_row_yields_new_targets(tmp_path):
     gives its own scene, run and table/figure jobs, and nothing else has to change."""
     extra = tmp_path / "extra.yaml"
     extra.write_text(yaml.safe_dump({
-        "cases": {4: {"target_packing": 0.702, "scene": {"contact": {"friction_wall": 0.3}}}},
-        "cases_in_all": [1, 2, 3, 4],
+        "cases": {4: {"target_packing": 0.702, "scene": {"contact": {"friction_wall": 0.3}}},
+                  5: {"target_packing": 0.702, "scene": {"seed": 5}},
+                  6: {"target_packing": 0.68}},
+        "cases_in_all": [1, 2, 3, 4, 5, 6],
     }))
     base = snakemake("-n", "--config", f"results={tmp_path}/r", timeout=300)
     assert base.returncode == 0, base.stdout + base.stderr
     assert "case4" not in base.stdout
-    more = snakemake("-n", "--configfile", str(extra), "--config", f"results={tmp_path}/r",
+    more = snakemake("-n", "-p", "--configfile", str(extra), "--config", f"results={tmp_path}/r",
                      timeout=300)
     assert more.returncode == 0, more.stdout + more.stderr
     for target in ("case4/scene.yaml", "case4/run.h5"):
         assert target in more.stdout, more.stdout
-    assert more.stdout.count("rule run_case") == base.stdout.count("rule run_case") + 1
+    assert more.stdout.count("rule run_case") == base.stdout.count("rule run_case") + 3
+    # a case with its own physics or seed fills its own die; one that only compacts to another
+    # packing continues the shared fill of seed 1
+    commands = {line.split(" -o ")[1].split()[0]: line for line in more.stdout.splitlines()
+                if " run " in line and " -o " in line}
+    r = f"{tmp_path}/r/paper"
+    assert "--start-from" not in commands[f"{r}/compacted/case4/seed1/run.h5"]
+    assert "--start-from" not in commands[f"{r}/compacted/case5/seed5/run.h5"]
+    assert f"--start-from {r}/fill/seed1/state.h5" in commands[f"{r}/compacted/case6/seed1/run.h5"]
+    assert (f"--start-from {r}/compacted/case5/seed5/state.h5"
+            in commands[f"{r}/case5/run.h5"])
 
 
 def test_added_sweep_table_yields_new_targets(tmp_path):
