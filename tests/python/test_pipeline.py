@@ -120,6 +120,18 @@ def test_smoke_profile_end_to_end(dem, tmp_path):
             assert man["stages"][: len(before["stages"])] == before["stages"]
         with h5py.File(tmp_path / "smoke" / f"case{c}" / "run.h5") as f:
             assert np.array_equal(f["timeseries/fill/packing"][()], fill_packing)
+    # bench/run_times.py: each run once with its own time; a case's own time plus those of the
+    # states it continues is the case's wall time
+    own_csv = tmp_path / "run_times.csv"
+    rt = subprocess.run([sys.executable, str(REPO / "bench" / "run_times.py"), str(tmp_path / "smoke"),
+                         "--csv", str(own_csv)], capture_output=True, text=True, timeout=60)
+    assert rt.returncode == 0 and "total" in rt.stdout, rt.stderr
+    own = pd.read_csv(own_csv).set_index("dir")["wall_time_s"]
+    assert (own > 0).all() and own.index.is_unique
+    for c in cases:
+        m = json.loads((tmp_path / "smoke" / f"case{c}" / "run.manifest.json").read_text())
+        chain = own[f"smoke/case{c}"] + own[f"smoke/compacted/case{c}/seed1"] + own["smoke/fill/seed1"]
+        assert chain == pytest.approx(m["wall_time_s"], rel=1e-9)
     runtimes = (tmp_path / "smoke" / "paper" / "generated" / "table_runtimes.tex").read_text()
     assert runtimes.count("fill (seed1)") == 1, runtimes
     assert runtimes.count("compaction (case1, seed1)") == 1, runtimes
