@@ -579,9 +579,12 @@ def build(outdir, profile, case_paths, sweeps=(), reference=None):
     # Run times, from the manifests: every run once with the stages it ran itself; a saved state
     # a run continues (--start-from) adds the row of the run that saved it, once.
     entries = []
-    seen_states = set()
+    seen_states, seen_runs = set(), set()
 
     def add_run(label, run_path):
+        if str(run_path) in seen_runs:  # a sweep point that is a case run: in the case's row
+            return
+        seen_runs.add(str(run_path))
         m = manifest_of(run_path)
         state = m.get("started_from_state")
         if state and state not in seen_states:

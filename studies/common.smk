@@ -5,7 +5,7 @@ import os
 import sys
 
 sys.path.insert(0, os.path.join(workflow.basedir, "studies"))
-from make_scene import STAGE_ORDER, first_stage_touched  # noqa: E402
+from make_scene import STAGE_ORDER, build_scene, first_stage_touched  # noqa: E402
 
 RESULTS = str(config.get("results", "results")).rstrip("/")
 PROFILE = str(config["profile"])
@@ -185,8 +185,33 @@ def sweep_state(wildcards):
     return chain[-1:]
 
 
+def case_scene_value(profile, case, path):
+    """The value the case's own scene has at key `path` (None if it sets none)."""
+    scene = build_scene({"scene": config["scene"], "stages": config["stages"]},
+                        config["profiles"][profile], CASES[str(case)])
+    path = list(path)
+    if path[0] == "stages":
+        nodes = [st for st in scene["stages"] if st.get("type") == path[1]]
+        return nodes[0].get(path[2]) if nodes else None
+    node = scene
+    for key in path:
+        if not isinstance(node, dict) or key not in node:
+            return None
+        node = node[key]
+    return node
+
+
 def sweep_run_files(profile, sweep):
-    return [f"{RESULTS}/{profile}/sweeps/{sweep}/{p}/run.h5" for p in sweep_points(sweep)]
+    """Run files of a sweep's points; a point at the case's own value is the case run itself
+    (results/<profile>/case<N>/run.h5), not run twice."""
+    sw = SWEEPS[sweep]
+    own = case_scene_value(profile, sw["case"], sw["key"])
+    out = []
+    for v in sw["values"]:
+        same = isinstance(own, (int, float)) and float(own) == float(v)
+        out.append(run_file(profile, str(sw["case"])) if same
+                   else f"{RESULTS}/{profile}/sweeps/{sweep}/{point_name(v)}/run.h5")
+    return out
 
 
 def sweep_runs(wildcards):

@@ -192,7 +192,7 @@ def test_added_sweep_table_yields_new_targets(tmp_path):
     extra = tmp_path / "extra.yaml"
     extra.write_text(yaml.safe_dump({
         "sweeps": {
-            "wall_friction": {"case": 1, "key": ["contact", "friction_wall"], "values": [0.1, 0.3]},
+            "wall_friction": {"case": 1, "key": ["contact", "friction_wall"], "values": [0.2, 0.3]},
             "compact_speed": {"case": 1, "key": ["stages", "compact", "velocity"],
                               "values": [2.0e-6, 1.0e-5]},
             "bond_modulus": {"case": 1, "key": ["bonds", "youngs_modulus"], "values": [1.0e8, 4.0e8]},
@@ -216,7 +216,7 @@ def test_added_sweep_table_yields_new_targets(tmp_path):
     commands = {line.split(" -o ")[1].split()[0]: line for line in more.stdout.splitlines()
                 if " run " in line and " -o " in line}
     r = f"{tmp_path}/r/paper"
-    for point in ("0.1", "0.3"):
+    for point in ("0.2", "0.3"):
         assert "--start-from" not in commands[f"{r}/sweeps/wall_friction/{point}/run.h5"]
     for point in ("2e-06", "1e-05"):
         assert f"--start-from {r}/fill/seed1/state.h5" in commands[f"{r}/sweeps/compact_speed/{point}/run.h5"]
