@@ -58,6 +58,7 @@ sys.path.insert(0, str(_HERE.parent / "studies"))
 from runs import Run  # noqa: E402
 import summarise_compaction  # noqa: E402
 import summarise_strength  # noqa: E402
+import summarise_sweep  # noqa: E402
 import make_scene  # noqa: E402
 
 # The profile of the full set-up (Table 1 of the paper), against which a profile's fidelity is set.
@@ -209,10 +210,7 @@ def numeric(node):
 
 
 def scene_value(scene, key):
-    node = scene
-    for part in key.split("."):
-        node = node[part]
-    return node
+    return summarise_sweep.value_at(scene, key)
 
 
 def state_label(state):

@@ -25,10 +25,22 @@ from summarise_strength import summarise  # noqa: E402
 
 
 def scene_value(run, key):
-    node = run.scene
-    for part in key.split("."):
+    """The value at dotted `key` of the run's scene; stages.<type>.<key> names a key of the stage
+    of that type (the scene's stages are a list)."""
+    return float(value_at(run.scene, key))
+
+
+def value_at(scene, key):
+    parts = key.split(".")
+    if parts[0] == "stages" and len(parts) == 3:
+        stages = [st for st in scene["stages"] if st.get("type") == parts[1]]
+        if not stages:
+            raise KeyError(f"{key}: the scene has no {parts[1]!r} stage")
+        return stages[0][parts[2]]
+    node = scene
+    for part in parts:
         node = node[part]
-    return float(node)
+    return node
 
 
 def table(sweep, key, paths):

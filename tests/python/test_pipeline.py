@@ -280,3 +280,20 @@ def test_a_fill_scene_is_the_same_for_every_case():
         assert make_scene.first_stage_touched(path) == 0, path
     with pytest.raises(ValueError, match="not a stage"):
         make_scene.build_scene(base, profile, config["cases"][1], prefix="bake")
+
+
+def test_a_sweep_table_reads_stage_keys():
+    """A sweep's table reads each point's value from its run's scene, a stage key
+    (stages.<type>.<key>) from the stage of that type."""
+    sys.path.insert(0, str(REPO / "studies"))
+    import make_scene
+    import summarise_sweep
+
+    config = yaml.safe_load((REPO / "studies" / "config.yaml").read_text())
+    base = {"scene": config["scene"], "stages": config["stages"]}
+    scene = make_scene.build_scene(base, config["profiles"]["smoke"], config["cases"][1],
+                                   sets=[(["stages", "compress", "velocity"], 0.03)])
+    assert summarise_sweep.value_at(scene, "stages.compress.velocity") == 0.03
+    assert summarise_sweep.value_at(scene, "bonds.strength") == config["scene"]["bonds"]["strength"]
+    with pytest.raises(KeyError, match="no 'hold' stage"):
+        summarise_sweep.value_at(scene, "stages.hold.steps")
