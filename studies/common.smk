@@ -5,7 +5,7 @@ import os
 import sys
 
 sys.path.insert(0, os.path.join(workflow.basedir, "studies"))
-from make_scene import STAGE_ORDER, build_scene, first_stage_touched  # noqa: E402
+from make_scene import STAGE_ORDER, build_scene, first_stage_touched, get_key  # noqa: E402
 
 RESULTS = str(config.get("results", "results")).rstrip("/")
 PROFILE = str(config["profile"])
@@ -189,16 +189,10 @@ def case_scene_value(profile, case, path):
     """The value the case's own scene has at key `path` (None if it sets none)."""
     scene = build_scene({"scene": config["scene"], "stages": config["stages"]},
                         config["profiles"][profile], CASES[str(case)])
-    path = list(path)
-    if path[0] == "stages":
-        nodes = [st for st in scene["stages"] if st.get("type") == path[1]]
-        return nodes[0].get(path[2]) if nodes else None
-    node = scene
-    for key in path:
-        if not isinstance(node, dict) or key not in node:
-            return None
-        node = node[key]
-    return node
+    try:
+        return get_key(scene, path)
+    except ValueError:
+        return None
 
 
 def sweep_run_files(profile, sweep):

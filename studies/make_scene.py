@@ -82,6 +82,16 @@ def _parent(scene, path, create):
     return [node]
 
 
+def get_key(scene, path):
+    """The value at key path `path` ([stages, <type>, key]: of the first stage of that type);
+    ValueError naming the path if the scene does not set it."""
+    node = _parent(scene, path, create=False)[0]
+    key = list(path)[-1]
+    if not isinstance(node, dict) or key not in node:
+        raise ValueError(f"key path {list(path)}: {key!r} is not set in the scene")
+    return node[key]
+
+
 def set_key(scene, path, value):
     """scene[path[0]][path[1]]... = value, creating sections as needed."""
     for node in _parent(scene, path, create=True):

@@ -21,6 +21,7 @@ sys.path.insert(0, str(_HERE.parent / "figures"))
 sys.path.insert(0, str(_HERE))
 
 from runs import Run  # noqa: E402
+import make_scene  # noqa: E402
 from summarise_strength import summarise  # noqa: E402
 
 
@@ -31,16 +32,10 @@ def scene_value(run, key):
 
 
 def value_at(scene, key):
-    parts = key.split(".")
-    if parts[0] == "stages" and len(parts) == 3:
-        stages = [st for st in scene["stages"] if st.get("type") == parts[1]]
-        if not stages:
-            raise KeyError(f"{key}: the scene has no {parts[1]!r} stage")
-        return stages[0][parts[2]]
-    node = scene
-    for part in parts:
-        node = node[part]
-    return node
+    try:
+        return make_scene.get_key(scene, key.split("."))
+    except ValueError as e:
+        raise KeyError(str(e)) from None
 
 
 def table(sweep, key, paths):
