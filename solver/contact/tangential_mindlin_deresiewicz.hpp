@@ -16,7 +16,7 @@ namespace dem {
 namespace detail {
 /// Project a stored tangential vector onto the plane normal to n and restore its
 /// length (a rigid rotation with the contact). A vector parallel to n is dropped.
-inline Vec3 rotate_into_plane(const Vec3& s, const Vec3& n) {
+[[gnu::always_inline]] inline Vec3 rotate_into_plane(const Vec3& s, const Vec3& n) {
   const Real len2 = s.squaredNorm();
   if (len2 == 0) return s;
   const Real sn = s.dot(n);

@@ -408,15 +408,31 @@ class Engine final : public EngineBase {
     }
   }
 
+  /// Two passes over each thread's block of the list: the first settles every pair that
+  /// does not touch (zeroes, or a bridge held apart) and collects the touching ones, the
+  /// second evaluates the contact law on those back to back. Without the branch on
+  /// touching in the contact loop, consecutive contacts overlap in the pipeline; the
+  /// arithmetic per pair is unchanged, so are the bits.
   void pair_pass(System& s, Real dt) {
     const Particles& p = s.p;
     const std::size_t np = list_.size();
-#pragma omp parallel for schedule(static)
-    for (std::size_t k = 0; k < np; ++k) {
-      const Index a = list_.i[k], b = list_.j[k];
-      const Vec3 d = p.x[b] - p.x[a];
-      const Real rs = list_.rsum[k];
-      if (d.squaredNorm() >= rs * rs) {
+    if (touching_.size() < std::size_t(omp_get_max_threads())) touching_.resize(omp_get_max_threads());
+#pragma omp parallel
+    {
+      const std::size_t nt = std::size_t(omp_get_num_threads()), t = std::size_t(omp_get_thread_num());
+      const std::size_t lo = np * t / nt, hi = np * (t + 1) / nt;
+      std::vector<Index>& buf = touching_[t];
+      if (buf.size() < hi - lo) buf.resize(hi - lo);
+      Index* const touch = buf.data();  // a local cursor: no shared line written per pair
+      std::size_t n_touch = 0;
+      for (std::size_t k = lo; k < hi; ++k) {
+        const Index a = list_.i[k], b = list_.j[k];
+        const Vec3 d = p.x[b] - p.x[a];
+        const Real rs = list_.rsum[k];
+        if (d.squaredNorm() < rs * rs) {
+          touch[n_touch++] = Index(k);
+          continue;
+        }
         if constexpr (Law::kReachesBeyondContact) {
           if (Law::bridged(hist_[k])) {  // apart, but the bridge holds until S_rup
             const ContactGeometry g = sphere_sphere(p.x[a], p.x[b], p.r[a], p.r[b], p.v[a],
@@ -441,17 +457,20 @@ class Engine final : public EngineBase {
           mi_[k].setZero();
           mj_[k].setZero();
         }
-        continue;
       }
-      const ContactGeometry g = sphere_sphere(p.x[a], p.x[b], p.r[a], p.r[b], p.v[a], p.v[b],
-                                              p.w[a], p.w[b], list_.m_star[k]);
-      const PairForce pf = Law::eval(g, pp_, hist_[k], dt);
-      active_[k] = 1;
-      fpair_[k] = pf.f;
-      if constexpr (Law::kTorque) arm_[k] = pf.arm;
-      if constexpr (Law::kMoments) {
-        mi_[k] = pf.mi;
-        mj_[k] = pf.mj;
+      for (std::size_t q = 0; q < n_touch; ++q) {
+        const Index k = touch[q];
+        const Index a = list_.i[k], b = list_.j[k];
+        const ContactGeometry g = sphere_sphere(p.x[a], p.x[b], p.r[a], p.r[b], p.v[a], p.v[b],
+                                                p.w[a], p.w[b], list_.m_star[k]);
+        const PairForce pf = Law::eval(g, pp_, hist_[k], dt);
+        active_[k] = 1;
+        fpair_[k] = pf.f;
+        if constexpr (Law::kTorque) arm_[k] = pf.arm;
+        if constexpr (Law::kMoments) {
+          mi_[k] = pf.mi;
+          mj_[k] = pf.mj;
+        }
       }
     }
   }
@@ -596,6 +615,7 @@ class Engine final : public EngineBase {
   std::vector<Real> wall_fn_[Walls::kCount], wall_ft_[Walls::kCount], wall_ov_[Walls::kCount],
       wall_e_[Walls::kCount];
   std::unique_ptr<BondSet> bonds_;  // only in runs with bonds
+  std::vector<std::vector<Index>> touching_;  // per thread: touching pairs of its block
 };
 
 }  // namespace dem
