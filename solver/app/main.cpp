@@ -13,12 +13,14 @@
 #include "io/xdmf.hpp"
 #include "revision.hpp"
 #include "scene/schema.hpp"
+#include "core/interrupt.hpp"
 #include "stages/simulation.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"dem: a DEM solver for die compaction and unconfined compression of wet iron-ore "
                "compacts (He et al. 2015).\nExit codes: 0 ok, 1 usage or I/O error, 2 invalid "
-               "scene, 3 numerical instability, 4 checkpoint refused (another scene or solver build, or damaged)."};
+               "scene, 3 numerical instability, 4 checkpoint refused (another scene or solver build, or damaged),\n"
+               "130 / 143 stopped by SIGINT / SIGTERM (checkpoint written where the run has one: --resume goes on)."};
   app.set_version_flag("--version", std::string(DEM_VERSION) + " (" + DEM_GIT_REVISION + ")");
   app.require_subcommand(1);
 
@@ -112,6 +114,7 @@ int main(int argc, char** argv) {
       sim.resume(ckpt_path);
       if (!quiet) fmt::print(stderr, "dem: resuming from {}\n", ckpt_path);
     }
+    dem::install_stop_handlers();  // SIGINT, SIGTERM: checkpoint and stop (exit 128 + signal)
     dem::RunRecord rec = sim.run();
     rec.str_attrs["scene_sha256"] = dem::sha256_hex(scene.text);
     dem::write_run_hdf5(rec, out_path);
@@ -150,6 +153,9 @@ int main(int argc, char** argv) {
   } catch (const dem::InstabilityError& e) {
     fmt::print(stderr, "dem: stopped, no output written: {}\n", e.what());
     return 3;
+  } catch (const dem::Interrupted& e) {
+    fmt::print(stderr, "dem: {}\n", e.what());
+    return 128 + e.signal;
   } catch (const dem::CheckpointError& e) {
     fmt::print(stderr, "dem: checkpoint refused, nothing run: {}\n", e.what());
     return 4;

@@ -20,7 +20,10 @@
 #include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
 
+#include <csignal>
+
 #include "contact/law_select.hpp"
+#include "core/interrupt.hpp"
 #include "core/rng.hpp"
 #include "io/h5.hpp"
 #include "revision.hpp"
@@ -552,7 +555,35 @@ void Simulation::loop_stage(const StageSpec& st, RunRecord& rec) {
     if (!sampled && (done || ks % every == 0)) sample(r, engine_->observe(sys_));
     if (done) break;
     maybe_checkpoint(rec);
+    if (g_stop_signal.load(std::memory_order_relaxed) != 0) stop_on_signal(rec);
   }
+}
+
+void Simulation::stop_on_signal(RunRecord& rec) {
+  const int sig = g_stop_signal.load(std::memory_order_relaxed);
+  const std::string where = fmt::format("signal {} at step {} (stage {}, t = {:.6g} s)", sig,
+                                        sys_.step, scene_.stages[cur_.index].name, sys_.time);
+  if (opt_.checkpoint_path.empty())
+    throw Interrupted(sig, fmt::format("stopped by {}; no checkpoint (the scene sets no "
+                                       "checkpoint.every_*, nor --checkpoint): a rerun starts over",
+                                       where));
+  write_checkpoint(rec);
+  throw Interrupted(sig, fmt::format("stopped by {}; checkpoint written to {}: rerun with --resume "
+                                     "to go on from there",
+                                     where, opt_.checkpoint_path));
+}
+
+namespace {
+extern "C" void on_stop_signal(int sig) { g_stop_signal.store(sig, std::memory_order_relaxed); }
+}  // namespace
+
+void install_stop_handlers() {
+  struct sigaction sa {};
+  sa.sa_handler = on_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = SA_RESTART;  // file writes in progress are not cut short
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
 }
 
 void Simulation::end_stage(const StageSpec& st, RunRecord& rec) {

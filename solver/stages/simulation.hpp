@@ -82,6 +82,8 @@ class Simulation {
   void end_stage(const StageSpec& st, RunRecord& rec);
   void maybe_checkpoint(RunRecord& rec);
   void write_checkpoint(RunRecord& rec);
+  /// A stop signal arrived: checkpoint (where the run has a path for one) and throw Interrupted.
+  [[noreturn]] void stop_on_signal(RunRecord& rec);
   template <class A>
   void state(A& a, RunRecord& rec);
   void sample(StageRecord& r, const Observables& o);

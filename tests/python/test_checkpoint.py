@@ -590,3 +590,62 @@ def test_resume_needs_a_checkpoint_path(dem, tmp_path):
     assert proc.returncode == 1, proc.stderr
     assert "--resume needs a checkpoint" in proc.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["scene.yaml"]
+
+
+# ---- stop signals ---------------------------------------------------------------------------
+
+
+def stopped_by(dem, scene, out, sig, delay):
+    """Start a run, send `sig` after `delay` s; returns the finished process and its stderr."""
+    proc = subprocess.Popen(
+        [str(dem), "run", str(scene), "-o", str(out), "--resume", "--quiet", "--threads", "1"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=tool_env())
+    time.sleep(delay)
+    assert proc.poll() is None, "the run ended before the signal"
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=300)
+    return proc, err.decode()
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
+def test_stop_signal_checkpoints_at_that_step_and_resumes_to_the_same_bits(bonded_ref, sig):
+    """SIGTERM or SIGINT mid-run: the run stops at the end of its step with exit 128 + signal,
+    names the checkpoint it wrote there (a step off the every-200 schedule, in general), leaves
+    no output; --resume goes on from that step to the uninterrupted run's bits."""
+    ref = bonded_ref
+    out = ref.dir / f"stopped_{sig.name}.h5"
+    proc, err = stopped_by(ref.dem, ref.scene, out, sig, 0.4 * ref.wall)
+    assert proc.returncode == 128 + sig, f"exit {proc.returncode}: {err}"
+    assert f"stopped by signal {int(sig)} at step " in err and "rerun with --resume" in err, err
+    assert str(ckpt_of(out)) in err, err
+    assert not out.exists(), "a stopped run wrote its output"
+    a = read_checkpoint(ckpt_of(out))
+    step = int(a["step"])
+    assert f"at step {step} (stage {a['stage']}," in err, (err, a)
+    assert 0 < step < ref.total_steps and a["stage"] == ref.stage_at(step - 1), a
+    done = run_dem(ref.dem, "run", ref.scene, "-o", out, "--resume", "--quiet", "--threads", 1,
+                   timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert_same_result(out, ref.out, f"{out.name} (stopped at step {step})")
+    b = root_attrs(out)
+    assert b["resumed"] == 1 and b["resumed_at_step"] == step, b
+    assert not ckpt_of(out).exists()
+
+
+def test_stop_signal_without_checkpoint_says_it_starts_over(bonded_ref, tmp_path):
+    """No checkpoint configured: SIGTERM stops the run (exit 143), says a rerun starts over,
+    leaves neither output nor checkpoint. The bonded scene without its checkpoint key, signalled
+    at 40 % of the checkpointed run's wall time."""
+    scene = write_scene(tmp_path, BONDED)
+    out = tmp_path / "plain.h5"
+    proc = subprocess.Popen([str(bonded_ref.dem), "run", str(scene), "-o", str(out), "--quiet",
+                             "--threads", "1"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=tool_env())
+    time.sleep(0.4 * bonded_ref.wall)
+    assert proc.poll() is None, "the run ended before the signal"
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=300)
+    err = err.decode()
+    assert proc.returncode == 143, f"exit {proc.returncode}: {err}"
+    assert "no checkpoint" in err and "starts over" in err, err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["scene.yaml"]
