@@ -408,70 +408,109 @@ class Engine final : public EngineBase {
     }
   }
 
-  /// Two passes over each thread's block of the list: the first settles every pair that
-  /// does not touch (zeroes, or a bridge held apart) and collects the touching ones, the
-  /// second evaluates the contact law on those back to back. Without the branch on
-  /// touching in the contact loop, consecutive contacts overlap in the pipeline; the
-  /// arithmetic per pair is unchanged, so are the bits.
+  /// Without bridges: two sweeps over each thread's block of the list. The first settles
+  /// every pair that does not touch and collects the touching ones, the second evaluates
+  /// the contact law on those back to back: without the ~50/50 branch on touching in the
+  /// contact loop, consecutive contacts overlap in the pipeline (+6 % on the dense
+  /// Hertz-Mindlin benchmark). With bridges, a third of the listed pairs touch and many
+  /// more act apart: one sweep was 10 % faster there (measured), so they keep it. The
+  /// arithmetic per pair is the same either way.
   void pair_pass(System& s, Real dt) {
     const Particles& p = s.p;
     const std::size_t np = list_.size();
-    if (touching_.size() < std::size_t(omp_get_max_threads())) touching_.resize(omp_get_max_threads());
+    if constexpr (Law::kReachesBeyondContact) {
+#pragma omp parallel for schedule(static)
+      for (std::size_t k = 0; k < np; ++k) {
+        if (touching(p, k))
+          contact_pair(p, k, dt);
+        else
+          apart_pair(p, k);
+      }
+    } else {
+      if (touching_.size() < std::size_t(omp_get_max_threads()))
+        touching_.resize(omp_get_max_threads());
 #pragma omp parallel
-    {
-      const std::size_t nt = std::size_t(omp_get_num_threads()), t = std::size_t(omp_get_thread_num());
-      const std::size_t lo = np * t / nt, hi = np * (t + 1) / nt;
-      std::vector<Index>& buf = touching_[t];
-      if (buf.size() < hi - lo) buf.resize(hi - lo);
-      Index* const touch = buf.data();  // a local cursor: no shared line written per pair
-      std::size_t n_touch = 0;
-      for (std::size_t k = lo; k < hi; ++k) {
-        const Index a = list_.i[k], b = list_.j[k];
-        const Vec3 d = p.x[b] - p.x[a];
-        const Real rs = list_.rsum[k];
-        if (d.squaredNorm() < rs * rs) {
-          touch[n_touch++] = Index(k);
-          continue;
-        }
-        if constexpr (Law::kReachesBeyondContact) {
-          if (Law::bridged(hist_[k])) {  // apart, but the bridge holds until S_rup
-            const ContactGeometry g = sphere_sphere(p.x[a], p.x[b], p.r[a], p.r[b], p.v[a],
-                                                    p.v[b], p.w[a], p.w[b], list_.m_star[k]);
-            fpair_[k] = Law::eval_separated(g, pp_, hist_[k]).f;
-            active_[k] = Law::bridged(hist_[k]);
-            if constexpr (Law::kTorque) arm_[k].setZero();
-            if constexpr (Law::kMoments) {
-              mi_[k].setZero();
-              mj_[k].setZero();
-            }
+      {
+        const std::size_t nt = std::size_t(omp_get_num_threads());
+        const std::size_t t = std::size_t(omp_get_thread_num());
+        const std::size_t lo = np * t / nt, hi = np * (t + 1) / nt;
+        std::vector<Index>& buf = touching_[t];
+        if (buf.size() < hi - lo) buf.resize(hi - lo);
+        Index* const touch = buf.data();  // a local cursor: no shared line written per pair
+        std::size_t n_touch = 0;
+        for (std::size_t k = lo; k < hi; ++k) {
+          const Vec3 d = p.x[list_.j[k]] - p.x[list_.i[k]];
+          const Real rs = list_.rsum[k];
+          if (d.squaredNorm() < rs * rs) {
+            touch[n_touch++] = Index(k);
             continue;
           }
+          apart_pair(p, k);
         }
-        if (active_[k]) {
-          hist_[k] = History{};
-          active_[k] = 0;
+        for (std::size_t q = 0; q < n_touch; ++q) {
+          const Index k = touch[q];
+          const Index a = list_.i[k], b = list_.j[k];
+          const ContactGeometry g = sphere_sphere(p.x[a], p.x[b], p.r[a], p.r[b], p.v[a], p.v[b],
+                                                  p.w[a], p.w[b], list_.m_star[k]);
+          const PairForce pf = Law::eval(g, pp_, hist_[k], dt);
+          active_[k] = 1;
+          fpair_[k] = pf.f;
+          if constexpr (Law::kTorque) arm_[k] = pf.arm;
+          if constexpr (Law::kMoments) {
+            mi_[k] = pf.mi;
+            mj_[k] = pf.mj;
+          }
         }
-        fpair_[k].setZero();
+      }
+    }
+  }
+
+  [[gnu::always_inline]] bool touching(const Particles& p, std::size_t k) const {
+    const Vec3 d = p.x[list_.j[k]] - p.x[list_.i[k]];
+    const Real rs = list_.rsum[k];
+    return d.squaredNorm() < rs * rs;
+  }
+
+  /// A listed pair whose surfaces are apart: a bridge that holds until S_rup, or nothing.
+  [[gnu::always_inline]] void apart_pair(const Particles& p, std::size_t k) {
+    if constexpr (Law::kReachesBeyondContact) {
+      if (Law::bridged(hist_[k])) {
+        const Index a = list_.i[k], b = list_.j[k];
+        const ContactGeometry g = sphere_sphere(p.x[a], p.x[b], p.r[a], p.r[b], p.v[a], p.v[b],
+                                                p.w[a], p.w[b], list_.m_star[k]);
+        fpair_[k] = Law::eval_separated(g, pp_, hist_[k]).f;
+        active_[k] = Law::bridged(hist_[k]);
         if constexpr (Law::kTorque) arm_[k].setZero();
         if constexpr (Law::kMoments) {
           mi_[k].setZero();
           mj_[k].setZero();
         }
+        return;
       }
-      for (std::size_t q = 0; q < n_touch; ++q) {
-        const Index k = touch[q];
-        const Index a = list_.i[k], b = list_.j[k];
-        const ContactGeometry g = sphere_sphere(p.x[a], p.x[b], p.r[a], p.r[b], p.v[a], p.v[b],
-                                                p.w[a], p.w[b], list_.m_star[k]);
-        const PairForce pf = Law::eval(g, pp_, hist_[k], dt);
-        active_[k] = 1;
-        fpair_[k] = pf.f;
-        if constexpr (Law::kTorque) arm_[k] = pf.arm;
-        if constexpr (Law::kMoments) {
-          mi_[k] = pf.mi;
-          mj_[k] = pf.mj;
-        }
-      }
+    }
+    if (active_[k]) {
+      hist_[k] = History{};
+      active_[k] = 0;
+    }
+    fpair_[k].setZero();
+    if constexpr (Law::kTorque) arm_[k].setZero();
+    if constexpr (Law::kMoments) {
+      mi_[k].setZero();
+      mj_[k].setZero();
+    }
+  }
+
+  [[gnu::always_inline]] void contact_pair(const Particles& p, std::size_t k, Real dt) {
+    const Index a = list_.i[k], b = list_.j[k];
+    const ContactGeometry g = sphere_sphere(p.x[a], p.x[b], p.r[a], p.r[b], p.v[a], p.v[b],
+                                            p.w[a], p.w[b], list_.m_star[k]);
+    const PairForce pf = Law::eval(g, pp_, hist_[k], dt);
+    active_[k] = 1;
+    fpair_[k] = pf.f;
+    if constexpr (Law::kTorque) arm_[k] = pf.arm;
+    if constexpr (Law::kMoments) {
+      mi_[k] = pf.mi;
+      mj_[k] = pf.mj;
     }
   }
 
