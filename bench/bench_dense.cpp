@@ -62,6 +62,16 @@ struct LeanHertzMindlin {
   }
 };
 
+}  // namespace
+
+// The same lane form as the composed law's (contact/lanes_hertz_mindlin.hpp): the rows compare
+// the composition, not one kernel against another.
+template <>
+struct dem::LaneKernel<LeanHertzMindlin>
+    : dem::LaneKernel<dem::ContactLaw<dem::NormalHertz, dem::TangentialMindlinPaper>> {};
+
+namespace {
+
 // The paper's full contact physics on the same packing.
 const char* kPaperPhysics = R"(contact: {normal: thornton_ning, yield_pressure: 300.0e6, tangential: mindlin_deresiewicz,
           friction_particle: 0.3, friction_wall: 0.1, rolling: constant_torque, rolling_friction: 0.2}

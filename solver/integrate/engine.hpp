@@ -15,6 +15,7 @@
 
 #include "bonds/parallel_bond.hpp"
 #include "contact/contact_law.hpp"
+#include "contact/lanes_hertz_mindlin.hpp"
 #include "core/system.hpp"
 #include "geometry/contact_geometry.hpp"
 #include "io/archive.hpp"
@@ -447,7 +448,13 @@ class Engine final : public EngineBase {
           }
           apart_pair(p, k);
         }
-        for (std::size_t q = 0; q < n_touch; ++q) {
+        std::size_t q = 0;
+        if constexpr (LaneKernel<Law>::kAvailable) {  // eight at a time, the rest one by one
+          for (; q + lanes::kWidth <= n_touch; q += lanes::kWidth)
+            LaneKernel<Law>::eval8(touch + q, p, list_, pp_, hist_.data(), fpair_.data(),
+                                   arm_.data(), active_.data(), dt);
+        }
+        for (; q < n_touch; ++q) {
           const Index k = touch[q];
           const Index a = list_.i[k], b = list_.j[k];
           const ContactGeometry g = sphere_sphere(p.x[a], p.x[b], p.r[a], p.r[b], p.v[a], p.v[b],

@@ -1,0 +1,107 @@
+#pragma once
+// Eight contacts at once in AVX-512 registers, for contact laws that provide a lane form.
+//
+// The scalar pair kernel is bound by the latency of each contact's chain of square roots and
+// divisions: one contact's chain is ~10 dependent long-latency operations, and the core keeps
+// only two or three contacts in flight. Eight lanes run eight chains side by side.
+//
+// A lane form performs, per lane, exactly the IEEE operations of the scalar law in the same
+// order (sqrt and division are correctly rounded in both; -ffp-contract=off keeps products and
+// sums apart) and replaces each branch by computing both sides and selecting. So a contact gives
+// the same bits whether it goes through the lanes or the scalar law — which matters because the
+// split of a thread's block into full batches and a scalar tail depends on the thread count.
+#include <cstdint>
+
+#include "core/types.hpp"
+
+#if defined(__AVX512F__)
+#include <immintrin.h>
+#define DEM_HAVE_LANES 1
+#else
+#define DEM_HAVE_LANES 0
+#endif
+
+namespace dem::lanes {
+
+inline constexpr int kWidth = 8;  // doubles per register
+
+#if DEM_HAVE_LANES
+
+struct R {  // eight doubles
+  __m512d v;
+};
+using M = __mmask8;  // eight lane flags
+
+[[gnu::always_inline]] inline R splat(double x) { return {_mm512_set1_pd(x)}; }
+[[gnu::always_inline]] inline R operator+(R a, R b) { return {_mm512_add_pd(a.v, b.v)}; }
+[[gnu::always_inline]] inline R operator-(R a, R b) { return {_mm512_sub_pd(a.v, b.v)}; }
+[[gnu::always_inline]] inline R operator*(R a, R b) { return {_mm512_mul_pd(a.v, b.v)}; }
+[[gnu::always_inline]] inline R operator/(R a, R b) { return {_mm512_div_pd(a.v, b.v)}; }
+/// -a by the sign bit, as the scalar unary minus (0 - a would turn -0 into +0).
+[[gnu::always_inline]] inline R operator-(R a) {
+  return {_mm512_castsi512_pd(_mm512_xor_si512(_mm512_castpd_si512(a.v),
+                                                _mm512_set1_epi64(std::int64_t(1) << 63)))};
+}
+// the masked forms: the plain ones start from an undefined register, which GCC 12 warns about
+[[gnu::always_inline]] inline R sqrt(R a) { return {_mm512_maskz_sqrt_pd(0xFF, a.v)}; }
+/// max(a, b) as std::max(a, b) does it: a unless a < b.
+[[gnu::always_inline]] inline R max(R a, R b) {
+  return {_mm512_mask_blend_pd(_mm512_cmp_pd_mask(a.v, b.v, _CMP_LT_OQ), a.v, b.v)};
+}
+[[gnu::always_inline]] inline M lt(R a, R b) { return _mm512_cmp_pd_mask(a.v, b.v, _CMP_LT_OQ); }
+[[gnu::always_inline]] inline M le(R a, R b) { return _mm512_cmp_pd_mask(a.v, b.v, _CMP_LE_OQ); }
+[[gnu::always_inline]] inline M ge(R a, R b) { return _mm512_cmp_pd_mask(a.v, b.v, _CMP_GE_OQ); }
+[[gnu::always_inline]] inline M gt(R a, R b) { return _mm512_cmp_pd_mask(a.v, b.v, _CMP_GT_OQ); }
+[[gnu::always_inline]] inline M eq(R a, R b) { return _mm512_cmp_pd_mask(a.v, b.v, _CMP_EQ_OQ); }
+/// m ? a : b per lane.
+[[gnu::always_inline]] inline R select(M m, R a, R b) { return {_mm512_mask_blend_pd(m, b.v, a.v)}; }
+
+struct V3 {
+  R x, y, z;
+};
+[[gnu::always_inline]] inline V3 operator+(const V3& a, const V3& b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
+[[gnu::always_inline]] inline V3 operator-(const V3& a, const V3& b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+[[gnu::always_inline]] inline V3 operator*(R s, const V3& a) { return {s * a.x, s * a.y, s * a.z}; }
+[[gnu::always_inline]] inline V3 operator*(const V3& a, R s) { return {a.x * s, a.y * s, a.z * s}; }
+/// Eigen's order for a 3-vector: (x0 y0 + x1 y1) + x2 y2.
+[[gnu::always_inline]] inline R dot(const V3& a, const V3& b) { return (a.x * b.x + a.y * b.y) + a.z * b.z; }
+[[gnu::always_inline]] inline R squared_norm(const V3& a) { return dot(a, a); }
+[[gnu::always_inline]] inline V3 cross(const V3& a, const V3& b) {
+  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+[[gnu::always_inline]] inline V3 select(M m, const V3& a, const V3& b) {
+  return {select(m, a.x, b.x), select(m, a.y, b.y), select(m, a.z, b.z)};
+}
+[[gnu::always_inline]] inline V3 zero3() {
+  const R z{_mm512_setzero_pd()};
+  return {z, z, z};
+}
+
+/// Element idx[l] of a double array, per lane.
+[[gnu::always_inline]] inline R gather(const double* base, __m256i idx) {
+  return {_mm512_mask_i32gather_pd(_mm512_setzero_pd(), 0xFF, idx, base, 8)};
+}
+/// The Vec3 at idx[l] of a Vec3 array (three doubles each), per lane.
+[[gnu::always_inline]] inline V3 gather3(const Vec3* base, __m256i idx) {
+  static_assert(sizeof(Vec3) == 3 * sizeof(double), "Vec3 must be three packed doubles");
+  const double* b = base->data();
+  const __m256i i3 = _mm256_mullo_epi32(idx, _mm256_set1_epi32(3));
+  return {gather(b, i3), gather(b + 1, i3), gather(b + 2, i3)};
+}
+/// Store lane l of v at base[idx[l]] (the indices of one batch are distinct).
+[[gnu::always_inline]] inline void scatter3(Vec3* base, __m256i idx, const V3& v) {
+  double* b = base->data();
+  const __m256i i3 = _mm256_mullo_epi32(idx, _mm256_set1_epi32(3));
+  _mm512_i32scatter_pd(b, i3, v.x.v, 8);
+  _mm512_i32scatter_pd(b + 1, i3, v.y.v, 8);
+  _mm512_i32scatter_pd(b + 2, i3, v.z.v, 8);
+}
+[[gnu::always_inline]] inline __m256i gather_index(const Index* base, __m256i idx) {
+  static_assert(sizeof(Index) == 4, "pair indices are 32-bit");
+  return _mm256_mask_i32gather_epi32(_mm256_setzero_si256(), reinterpret_cast<const int*>(base), idx,
+                                     _mm256_set1_epi32(-1), 4);
+}
+
+#endif  // DEM_HAVE_LANES
+
+}  // namespace dem::lanes

@@ -1,0 +1,142 @@
+// The lane form of Hertz + Mindlin (contact/lanes_hertz_mindlin.hpp) against the scalar law:
+// the same bits for every output (history xi, pair force, lever arm, contact flag) on random
+// touching pairs that cover every branch — fresh contacts (xi = 0, no sliding velocity:
+// |xi| = 0), sticking, gross sliding (u >= 1), a dashpot that cancels the normal force
+// (F_n = 0: no tangential force), histories along n (dropped), histories nearly along n
+// (the root branch of rotate_into_plane), coincident centres (n = +z) — with and without a
+// dashpot. Batches take eight pairs in scattered, non-sorted list positions.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstring>
+#include <random>
+#include <vector>
+
+#include "contact/lanes_hertz_mindlin.hpp"
+
+namespace {
+
+using dem::Index;
+using dem::Real;
+using dem::Vec3;
+using Law = dem::ContactLaw<dem::NormalHertz, dem::TangentialMindlinPaper>;
+
+bool same_bits(const Vec3& a, const Vec3& b) { return std::memcmp(a.data(), b.data(), sizeof(Vec3)) == 0; }
+
+struct Setup {
+  dem::Particles p;
+  dem::PairList list;
+  std::vector<Law::History> hist;
+};
+
+/// n_pairs disjoint pairs (2k, 2k+1), kind chosen per pair from the branch list.
+Setup make_setup(std::mt19937_64& rng, int n_pairs) {
+  std::uniform_real_distribution<Real> u(0, 1);
+  Setup s;
+  s.p.resize(2 * n_pairs);
+  s.hist.resize(n_pairs);
+  for (int k = 0; k < n_pairs; ++k) {
+    const Index a = 2 * k, b = 2 * k + 1;
+    const Real ra = 12.5e-6 + 25e-6 * u(rng), rb = 12.5e-6 + 25e-6 * u(rng);
+    s.p.r[a] = ra;
+    s.p.r[b] = rb;
+    const Vec3 dir = Vec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5).normalized();
+    const Real delta = (ra + rb) * (1e-4 + 5e-3 * u(rng));
+    const int kind = int(u(rng) * 8);
+    s.p.x[a] = Vec3(u(rng), u(rng), u(rng)) * 1e-3;
+    s.p.x[b] = kind == 7 ? s.p.x[a] : Vec3(s.p.x[a] + (ra + rb - delta) * dir);  // 7: coincident
+    const Real vs = kind == 4 ? 5.0 : 0.05;  // 4: fast separation, dashpot cancels F_n
+    s.p.v[a] = Vec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5) * vs;
+    s.p.v[b] = Vec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5) * vs;
+    if (kind == 4) s.p.v[b] += 10.0 * dir, s.p.v[a] -= 10.0 * dir;
+    s.p.w[a] = Vec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5) * 1e3;
+    s.p.w[b] = Vec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5) * 1e3;
+    Vec3 xi = Vec3::Zero();
+    const Vec3 t = dir.unitOrthogonal();
+    if (kind == 0) {  // fresh and at rest: |xi| = 0
+      s.p.v[b] = s.p.v[a];
+      s.p.w[a].setZero();
+      s.p.w[b].setZero();
+    } else if (kind == 2) {
+      xi = 1e-6 * delta * t;  // sticking
+    } else if (kind == 3) {
+      xi = 10.0 * delta * t;  // far past xi_max: sliding
+    } else if (kind == 5) {
+      xi = 1e-9 * dir;  // along n: dropped
+    } else if (kind == 6) {
+      xi = 1e-9 * (dir + 0.01 * t);  // nearly along n: the root branch
+    } else {
+      xi = delta * 0.05 * u(rng) * Vec3(u(rng), u(rng), u(rng));
+    }
+    s.hist[k].t.xi = xi;
+    s.list.i.push_back(a);
+    s.list.j.push_back(b);
+    s.list.rsum.push_back(ra + rb);
+    s.list.r_star.push_back(ra * rb / (ra + rb));
+    const Real ma = 5170.0 * 4.0 / 3.0 * dem::kPi * ra * ra * ra, mb = 5170.0 * 4.0 / 3.0 * dem::kPi * rb * rb * rb;
+    s.list.m_star.push_back(ma * mb / (ma + mb) * (u(rng) < 0.5 ? 1.0 : 1e10));
+  }
+  return s;
+}
+
+void check(Real restitution, std::uint64_t seed) {
+  const dem::Material mat{5170, 9.0e9, 0.29};
+  const Law::Params pp = Law::make(dem::mix(mat, mat, 0.3, restitution));
+  const Real dt = 1.0349e-8;
+  std::mt19937_64 rng(seed);
+  constexpr int kPairs = 64;
+  Setup s = make_setup(rng, kPairs);
+  std::vector<Index> order(kPairs);
+  for (int k = 0; k < kPairs; ++k) order[k] = k;
+  std::shuffle(order.begin(), order.end(), rng);
+  // scalar: the engine's touching-pair body
+  std::vector<Law::History> h_scalar = s.hist;
+  std::vector<Vec3> f_scalar(kPairs), arm_scalar(kPairs);
+  for (int k = 0; k < kPairs; ++k) {
+    const Index a = s.list.i[k], b = s.list.j[k];
+    const dem::ContactGeometry g = dem::sphere_sphere(s.p.x[a], s.p.x[b], s.p.r[a], s.p.r[b], s.p.v[a],
+                                                      s.p.v[b], s.p.w[a], s.p.w[b], s.list.m_star[k]);
+    const dem::PairForce pf = Law::eval(g, pp, h_scalar[k], dt);
+    f_scalar[k] = pf.f;
+    arm_scalar[k] = pf.arm;
+  }
+  // lanes, eight at a time in shuffled order
+  std::vector<Law::History> h_lanes = s.hist;
+  std::vector<Vec3> f_lanes(kPairs, Vec3::Constant(-1)), arm_lanes(kPairs, Vec3::Constant(-1));
+  std::vector<std::uint8_t> active(kPairs, 0);
+  for (int q = 0; q < kPairs; q += dem::lanes::kWidth)
+    dem::LaneKernel<Law>::eval8(order.data() + q, s.p, s.list, pp, h_lanes.data(), f_lanes.data(),
+                                arm_lanes.data(), active.data(), dt);
+  int sliding = 0, no_force = 0, sticking = 0;
+  for (int k = 0; k < kPairs; ++k) {
+    EXPECT_EQ(active[k], 1) << k;
+    EXPECT_TRUE(same_bits(h_lanes[k].t.xi, h_scalar[k].t.xi))
+        << "pair " << k << ": xi " << h_lanes[k].t.xi.transpose() << " vs " << h_scalar[k].t.xi.transpose();
+    EXPECT_TRUE(same_bits(f_lanes[k], f_scalar[k]))
+        << "pair " << k << ": F " << f_lanes[k].transpose() << " vs " << f_scalar[k].transpose();
+    EXPECT_TRUE(same_bits(arm_lanes[k], arm_scalar[k])) << "pair " << k;
+    const Real xi_len = h_scalar[k].t.xi.norm();
+    if (arm_scalar[k].norm() == 0)
+      ++no_force;
+    else if (xi_len < (s.hist[k].t.xi.norm() + 1e-30) * 0.999)
+      ++sliding;  // the stored displacement was capped
+    else
+      ++sticking;
+  }
+  EXPECT_GT(sliding, 0);
+  EXPECT_GT(no_force, 0);
+  EXPECT_GT(sticking, 0);
+}
+
+}  // namespace
+
+#if DEM_HAVE_LANES
+TEST(Lanes, HertzMindlinSameBitsAsScalarWithoutDashpot) {
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) check(1.0, seed);
+}
+TEST(Lanes, HertzMindlinSameBitsAsScalarWithDashpot) {
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) check(0.5, seed);
+}
+#else
+TEST(Lanes, NotBuilt) { GTEST_SKIP() << "no AVX-512 in this build: the scalar law runs alone"; }
+#endif
