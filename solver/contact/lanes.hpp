@@ -14,7 +14,7 @@
 
 #include "core/types.hpp"
 
-#if defined(__AVX512F__)
+#if defined(__AVX512F__) && defined(__AVX512VL__) && defined(__AVX512BW__)
 #include <immintrin.h>
 #define DEM_HAVE_LANES 1
 #else
@@ -100,6 +100,33 @@ struct V3 {
   static_assert(sizeof(Index) == 4, "pair indices are 32-bit");
   return _mm256_mask_i32gather_epi32(_mm256_setzero_si256(), reinterpret_cast<const int*>(base), idx,
                                      _mm256_set1_epi32(-1), 4);
+}
+
+/// The first sweep over the eight consecutive listed pairs k..k+7: appends the touching ones
+/// (|x_j - x_i|^2 < (R_i + R_j)^2, the scalar test) to touch[n_touch..], zeroes the force and
+/// lever arm of all eight (the contact sweep rewrites the touching ones) and returns the mask of
+/// the pairs that are apart but were in contact: their histories are to be reset.
+[[gnu::always_inline]] inline unsigned sweep8(std::size_t k, const Vec3* x, const Index* i,
+                                              const Index* j, const double* rsum, Vec3* f, Vec3* arm,
+                                              const std::uint8_t* active, Index* touch,
+                                              std::size_t& n_touch) {
+  const __m256i ia = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(i + k));
+  const __m256i ib = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(j + k));
+  const V3 d = gather3(x, ib) - gather3(x, ia);
+  const R rs{_mm512_loadu_pd(rsum + k)};
+  const M m = lt(squared_norm(d), rs * rs);
+  const __m256i kv = _mm256_add_epi32(_mm256_set1_epi32(int(k)), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7));
+  _mm256_mask_compressstoreu_epi32(touch + n_touch, m, kv);
+  n_touch += std::size_t(__builtin_popcount(m));
+  const __m512d z = _mm512_setzero_pd();
+  double* fk = f[k].data();
+  double* ak = arm[k].data();
+  for (int c = 0; c < 3; ++c) {
+    _mm512_storeu_pd(fk + 8 * c, z);
+    _mm512_storeu_pd(ak + 8 * c, z);
+  }
+  const __m128i act = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(active + k));
+  return unsigned(_mm_test_epi8_mask(act, act) & 0xFF) & unsigned(M(~m));
 }
 
 #endif  // DEM_HAVE_LANES

@@ -439,7 +439,23 @@ class Engine final : public EngineBase {
         if (buf.size() < hi - lo) buf.resize(hi - lo);
         Index* const touch = buf.data();  // a local cursor: no shared line written per pair
         std::size_t n_touch = 0;
-        for (std::size_t k = lo; k < hi; ++k) {
+        std::size_t k = lo;
+#if DEM_HAVE_LANES
+        if constexpr (LaneKernel<Law>::kAvailable) {  // eight consecutive pairs at a time
+          static_assert(Law::kTorque && !Law::kMoments, "a lane law has a lever arm and no moments");
+          for (; k + lanes::kWidth <= hi; k += lanes::kWidth) {
+            unsigned reset = lanes::sweep8(k, p.x.data(), list_.i.data(), list_.j.data(),
+                                           list_.rsum.data(), fpair_.data(), arm_.data(),
+                                           active_.data(), touch, n_touch);
+            for (; reset != 0; reset &= reset - 1) {
+              const std::size_t kk = k + std::size_t(__builtin_ctz(reset));
+              hist_[kk] = History{};
+              active_[kk] = 0;
+            }
+          }
+        }
+#endif
+        for (; k < hi; ++k) {
           const Vec3 d = p.x[list_.j[k]] - p.x[list_.i[k]];
           const Real rs = list_.rsum[k];
           if (d.squaredNorm() < rs * rs) {

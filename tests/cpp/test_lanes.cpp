@@ -140,3 +140,72 @@ TEST(Lanes, HertzMindlinSameBitsAsScalarWithDashpot) {
 #else
 TEST(Lanes, NotBuilt) { GTEST_SKIP() << "no AVX-512 in this build: the scalar law runs alone"; }
 #endif
+
+// ---- the whole pair pass: lanes + scalar tails against the scalar law alone --------------------
+
+#include <omp.h>
+
+#include "integrate/engine.hpp"
+
+namespace {
+
+// The same law under another name: no LaneKernel specialisation, so the engine runs it through
+// the scalar loop only.
+struct ScalarHertzMindlin : dem::ContactLaw<dem::NormalHertz, dem::TangentialMindlinPaper> {};
+
+/// A jittered cubic lattice of polydisperse spheres squeezed to overlap, moving and spinning at
+/// random: contacts form, stick, slide and open during the run. No walls, no gravity.
+dem::System lattice(int side) {
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<Real> u(0, 1);
+  dem::System s;
+  const int n = side * side * side;
+  s.p.resize(n);
+  const Real spacing = 48e-6;
+  for (int q = 0; q < n; ++q) {
+    s.p.id[q] = q;
+    s.p.r[q] = 22e-6 + 6e-6 * u(rng);
+    s.p.x[q] = Vec3(q % side, (q / side) % side, q / (side * side)) * spacing +
+               Vec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5) * 4e-6;
+    s.p.v[q] = Vec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5) * 0.2;
+    s.p.w[q] = Vec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5) * 2e4;
+  }
+  s.p.set_mass(5170, 1.0);
+  for (bool& a : s.walls.active) a = false;
+  return s;
+}
+
+template <class L>
+dem::System run_engine(int threads, int steps, Real restitution) {
+  omp_set_num_threads(threads);
+  dem::System s = lattice(8);
+  const dem::Material mat{5170, 9.0e9, 0.29};
+  const auto pp = L::make(dem::mix(mat, mat, 0.3, restitution));
+  dem::Engine<L> eng(pp, pp, 12.5e-6, 0.0);
+  const Real dt = 1.0e-8;
+  eng.prime(s, dt);
+  for (int k = 0; k < steps; ++k) eng.step(s, dt);
+  return s;
+}
+
+bool same_state(const dem::System& a, const dem::System& b) {
+  for (std::size_t q = 0; q < a.p.size(); ++q)
+    if (a.p.id[q] != b.p.id[q] || !same_bits(a.p.x[q], b.p.x[q]) || !same_bits(a.p.v[q], b.p.v[q]) ||
+        !same_bits(a.p.w[q], b.p.w[q]) || !same_bits(a.p.f[q], b.p.f[q]) || !same_bits(a.p.t[q], b.p.t[q]))
+      return false;
+  return true;
+}
+
+}  // namespace
+
+#if DEM_HAVE_LANES
+TEST(Lanes, EnginePairPassSameBitsAsScalarLoopWithOneAndTwoThreads) {
+  // 512 particles, 600 steps: a few list rebuilds, contacts opening (history resets in the
+  // lane sweep) and closing; both thread counts split the blocks into other lane/tail parts.
+  for (Real e : {1.0, 0.5}) {
+    const dem::System ref = run_engine<ScalarHertzMindlin>(1, 600, e);
+    EXPECT_TRUE(same_state(run_engine<Law>(1, 600, e), ref)) << "1 thread, e = " << e;
+    EXPECT_TRUE(same_state(run_engine<Law>(2, 600, e), ref)) << "2 threads, e = " << e;
+  }
+}
+#endif
