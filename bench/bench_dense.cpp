@@ -151,19 +151,24 @@ int main(int argc, char** argv) {
   int repeat = 2;
   std::vector<int> thread_counts{1, 2};
   bool full_only = false;
+  std::string tangential = "mindlin_deresiewicz";
   app.add_option("--packing", packing, "id x y z d file");
   app.add_option("--warmup", warm, "untimed steps");
   app.add_option("--steps", steps, "timed steps");
   app.add_option("--repeat", repeat, "runs per row; the best is reported");
   app.add_option("--threads", thread_counts, "thread counts of the rows");
   app.add_flag("--full-only", full_only, "only the full build's Hertz-Mindlin rows");
+  app.add_option("--tangential", tangential,
+                 "tangential law of the full build's rows (mindlin_incremental: a law without a "
+                 "lane form, through the scalar loop)")
+      ->check(CLI::IsMember({"mindlin_deresiewicz", "mindlin_incremental", "off"}));
   CLI11_PARSE(app, argc, argv);
   if (!std::filesystem::exists(packing)) {
     fmt::print(stderr, "packing file {} not found (--packing)\n", packing);
     return 1;
   }
   const dem::Scene scene = dem::parse_scene(scene_text(std::filesystem::absolute(packing).string(),
-                                                       "mindlin_deresiewicz"),
+                                                       tangential),
                                             "bench");
   fmt::print("dense benchmark: {} warm-up + {} timed steps, best of {}\n", warm, steps, repeat);
   fmt::print("{:<34} {:>7} {:>14} {:>8} {:>8} {:>8} {:>8} {:>7} {:>7} {:>7}\n", "build", "threads",
@@ -172,6 +177,7 @@ int main(int argc, char** argv) {
       scene_text(std::filesystem::absolute(packing).string(), "", true), "bench-paper");
   for (Row row : {Row::kFull, Row::kLean, Row::kPaper}) {
     if (row != Row::kFull && full_only) continue;
+    if (row == Row::kLean && tangential != "mindlin_deresiewicz") continue;  // other physics
     const bool lean = row == Row::kLean;
     for (int th : thread_counts) {
       Result best;

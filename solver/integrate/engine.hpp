@@ -456,13 +456,10 @@ class Engine final : public EngineBase {
         }
 #endif
         for (; k < hi; ++k) {
-          const Vec3 d = p.x[list_.j[k]] - p.x[list_.i[k]];
-          const Real rs = list_.rsum[k];
-          if (d.squaredNorm() < rs * rs) {
+          if (touching(p, k))
             touch[n_touch++] = Index(k);
-            continue;
-          }
-          apart_pair(p, k);
+          else
+            apart_pair(p, k);
         }
         std::size_t q = 0;
         if constexpr (LaneKernel<Law>::kAvailable) {  // eight at a time, the rest one by one
@@ -470,20 +467,7 @@ class Engine final : public EngineBase {
             LaneKernel<Law>::eval8(touch + q, p, list_, pp_, hist_.data(), fpair_.data(),
                                    arm_.data(), active_.data(), dt);
         }
-        for (; q < n_touch; ++q) {
-          const Index k = touch[q];
-          const Index a = list_.i[k], b = list_.j[k];
-          const ContactGeometry g = sphere_sphere(p.x[a], p.x[b], p.r[a], p.r[b], p.v[a], p.v[b],
-                                                  p.w[a], p.w[b], list_.m_star[k]);
-          const PairForce pf = Law::eval(g, pp_, hist_[k], dt);
-          active_[k] = 1;
-          fpair_[k] = pf.f;
-          if constexpr (Law::kTorque) arm_[k] = pf.arm;
-          if constexpr (Law::kMoments) {
-            mi_[k] = pf.mi;
-            mj_[k] = pf.mj;
-          }
-        }
+        for (; q < n_touch; ++q) contact_pair(p, std::size_t(touch[q]), dt);
       }
     }
   }
