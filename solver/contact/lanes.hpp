@@ -25,6 +25,18 @@ namespace dem::lanes {
 
 inline constexpr int kWidth = 8;  // doubles per register
 
+/// The touching pairs the first sweep found, with what the contact sweep reuses of them: the
+/// pair, its two particles and d = x_j - x_i. Each array has kWidth slots of slack at its end.
+struct Touching {
+  Index* k;
+  Index* i;
+  Index* j;
+  double* dx;
+  double* dy;
+  double* dz;
+};
+
+
 #if DEM_HAVE_LANES
 
 struct R {  // eight doubles
@@ -96,6 +108,14 @@ struct V3 {
   _mm512_i32scatter_pd(b + 1, i3, v.y.v, 8);
   _mm512_i32scatter_pd(b + 2, i3, v.z.v, 8);
 }
+/// The same for the lanes in m only.
+[[gnu::always_inline]] inline void scatter3(Vec3* base, __m256i idx, const V3& v, M m) {
+  double* b = base->data();
+  const __m256i i3 = _mm256_mullo_epi32(idx, _mm256_set1_epi32(3));
+  _mm512_mask_i32scatter_pd(b, m, i3, v.x.v, 8);
+  _mm512_mask_i32scatter_pd(b + 1, m, i3, v.y.v, 8);
+  _mm512_mask_i32scatter_pd(b + 2, m, i3, v.z.v, 8);
+}
 [[gnu::always_inline]] inline __m256i gather_index(const Index* base, __m256i idx) {
   static_assert(sizeof(Index) == 4, "pair indices are 32-bit");
   return _mm256_mask_i32gather_epi32(_mm256_setzero_si256(), reinterpret_cast<const int*>(base), idx,
@@ -103,12 +123,14 @@ struct V3 {
 }
 
 /// The first sweep over the eight consecutive listed pairs k..k+7: appends the touching ones
-/// (|x_j - x_i|^2 < (R_i + R_j)^2, the scalar test) to touch[n_touch..], zeroes the force and
-/// lever arm of all eight (the contact sweep rewrites the touching ones) and returns the mask of
-/// the pairs that are apart but were in contact: their histories are to be reset.
+/// (|x_j - x_i|^2 < (R_i + R_j)^2, the scalar test) to out[n_touch..] and returns the mask of
+/// the pairs that are apart but were in contact: their histories are to be reset, and their
+/// forces and lever arms are zeroed here (all eight: the contact sweep rewrites the touching
+/// ones). A pair out of contact before has a zero force and arm already, so when no pair of
+/// the eight left contact nothing is stored (the engine keeps that invariant from each build).
 [[gnu::always_inline]] inline unsigned sweep8(std::size_t k, const Vec3* x, const Index* i,
                                               const Index* j, const double* rsum, Vec3* f, Vec3* arm,
-                                              const std::uint8_t* active, Index* touch,
+                                              const std::uint8_t* active, const Touching& out,
                                               std::size_t& n_touch) {
   const __m256i ia = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(i + k));
   const __m256i ib = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(j + k));
@@ -116,17 +138,27 @@ struct V3 {
   const R rs{_mm512_loadu_pd(rsum + k)};
   const M m = lt(squared_norm(d), rs * rs);
   const __m256i kv = _mm256_add_epi32(_mm256_set1_epi32(int(k)), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7));
-  _mm256_mask_compressstoreu_epi32(touch + n_touch, m, kv);
-  n_touch += std::size_t(__builtin_popcount(m));
-  const __m512d z = _mm512_setzero_pd();
-  double* fk = f[k].data();
-  double* ak = arm[k].data();
-  for (int c = 0; c < 3; ++c) {
-    _mm512_storeu_pd(fk + 8 * c, z);
-    _mm512_storeu_pd(ak + 8 * c, z);
-  }
+  // compress in registers, store all eight slots: the slots past the touching ones are slack
+  const std::size_t n = n_touch;
+  _mm256_storeu_si256(reinterpret_cast<__m256i*>(out.k + n), _mm256_maskz_compress_epi32(m, kv));
+  _mm256_storeu_si256(reinterpret_cast<__m256i*>(out.i + n), _mm256_maskz_compress_epi32(m, ia));
+  _mm256_storeu_si256(reinterpret_cast<__m256i*>(out.j + n), _mm256_maskz_compress_epi32(m, ib));
+  _mm512_storeu_pd(out.dx + n, _mm512_maskz_compress_pd(m, d.x.v));
+  _mm512_storeu_pd(out.dy + n, _mm512_maskz_compress_pd(m, d.y.v));
+  _mm512_storeu_pd(out.dz + n, _mm512_maskz_compress_pd(m, d.z.v));
+  n_touch = n + std::size_t(__builtin_popcount(m));
   const __m128i act = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(active + k));
-  return unsigned(_mm_test_epi8_mask(act, act) & 0xFF) & unsigned(M(~m));
+  const unsigned reset = unsigned(_mm_test_epi8_mask(act, act) & 0xFF) & unsigned(M(~m));
+  if (reset != 0) {  // a pair out of contact since the last step: zero its force and arm
+    const __m512d z = _mm512_setzero_pd();
+    double* fk = f[k].data();
+    double* ak = arm[k].data();
+    for (int c = 0; c < 3; ++c) {
+      _mm512_storeu_pd(fk + 8 * c, z);
+      _mm512_storeu_pd(ak + 8 * c, z);
+    }
+  }
+  return reset;
 }
 
 #endif  // DEM_HAVE_LANES

@@ -27,7 +27,8 @@ struct LaneKernel<ContactLaw<NormalHertz, TangentialMindlinPaper, RollingOff, Br
   using Law = ContactLaw<NormalHertz, TangentialMindlinPaper, RollingOff, BridgeOff>;
   static constexpr bool kAvailable = true;
 
-  /// detail::rotate_into_plane, per lane.
+  /// detail::rotate_into_plane, per lane. The root branch (a normal that turned by more than
+  /// ~0.2 degrees in a step) is computed only when a lane takes it.
   [[gnu::always_inline]] static lanes::V3 rotate_into_plane(const lanes::V3& s, const lanes::V3& n) {
     using namespace lanes;
     const R len2 = squared_norm(s);
@@ -35,10 +36,108 @@ struct LaneKernel<ContactLaw<NormalHertz, TangentialMindlinPaper, RollingOff, Br
     const V3 p = s - sn * n;
     const R x = sn * sn / len2;
     const V3 by_series = p * (splat(1) + x * (splat(0.5) + splat(0.375) * x));
-    const R p2 = squared_norm(p);
-    const V3 by_root = p * sqrt(len2 / p2);
-    const V3 rest = select(le(p2, splat(1e-30) * len2), zero3(), by_root);
-    return select(eq(len2, splat(0)), s, select(lt(x, splat(1e-5)), by_series, rest));
+    const M kept = eq(len2, splat(0)), series = lt(x, splat(1e-5));
+    V3 rest = zero3();
+    if (M(~(kept | series)) != 0) {
+      const R p2 = squared_norm(p);
+      const V3 by_root = p * sqrt(len2 / p2);
+      rest = select(le(p2, splat(1e-30) * len2), zero3(), by_root);
+    }
+    return select(kept, s, select(series, by_series, rest));
+  }
+
+  /// NormalHertz::eval, TangentialMindlinPaper::eval and ContactLaw::eval's composition, per
+  /// lane: from the contact geometry and the stored xi to the force on i, its lever arm
+  /// n x F_t and the new xi.
+  template <class Params>
+  [[gnu::always_inline]] static void law8(const lanes::V3& n, lanes::R delta, lanes::R r_star,
+                                          lanes::R m_star, lanes::R vn, const lanes::V3& vt,
+                                          const lanes::V3& xi_old, const Params& pp, Real dt,
+                                          lanes::V3& f, lanes::V3& arm, lanes::V3& xi_new) {
+    using namespace lanes;
+    // NormalHertz::eval
+    const R e_star = splat(pp.n.e_star);
+    const R a = sqrt(r_star * delta);
+    const R fe = splat(4.0 / 3.0) * e_star * a * delta;
+    const R fd = splat(1.8257418583505538) * splat(pp.n.beta) * sqrt(splat(2.0) * e_star * a * m_star) * vn;
+    const R fn = max(fe + fd, splat(0));
+    // TangentialMindlinPaper::eval
+    const V3 xi = rotate_into_plane(xi_old, n) + vt * splat(dt);
+    const R fmax = splat(pp.t.mu) * fn;
+    const M none = le(fmax, splat(0)) | le(a, splat(0));
+    const R len2 = squared_norm(xi);
+    const M zero = eq(len2, splat(0));
+    const R len = sqrt(len2);
+    const R u = len * (splat(16.0) * splat(pp.t.g_star) * a) / (splat(3.0) * fmax);
+    const M slide = ge(u, splat(1));
+    const M live = M(~(none | zero));
+    const R inv_len = splat(1) / len;
+    const R c_slide = -fmax * inv_len;
+    R c_stick = c_slide;  // each branch's long-latency part only when a lane takes it
+    if (M(live & M(~slide)) != 0) {
+      const R s = splat(1) - u;
+      c_stick = -fmax * (splat(1) - s * sqrt(s)) * inv_len;
+    }
+    V3 xi_slide = xi;
+    if (M(live & slide) != 0) xi_slide = xi * (splat(1) / u);
+    const V3 ft_live = select(slide, c_slide, c_stick) * xi;
+    const V3 ft = select(none | zero, zero3(), ft_live);
+    xi_new = select(none, zero3(), select(M(slide & M(~zero)), xi_slide, xi));
+    // ContactLaw::eval
+    f = -fn * n + ft;
+    arm = cross(n, ft);
+  }
+
+  /// Engine::wall_block<kDie> for the eight candidates ci[0..7] (distinct particles) of the die,
+  /// the inner surface of the cylinder of radius rc: sphere_inner_cylinder and the law per lane
+  /// for those that touch, then, as the scalar loop does, their force and torque added to the
+  /// particle, their history and flag set; the history of those apart but in contact before
+  /// reset. Returns the touching lanes; wall_f[0..7] gets the forces on the particles (zero
+  /// when apart), axial[] and radial[] the wall-load terms of each lane.
+  template <class Params, class History>
+  [[gnu::always_inline]] static unsigned die8(const Index* ci, Real rc, Particles& pt, const Params& pw,
+                                              History* hist, std::uint8_t* act, Vec3* wall_f,
+                                              double* axial, double* radial, Real dt) {
+    static_assert(sizeof(History) == sizeof(Vec3), "the history must be the Mindlin xi alone");
+    using namespace lanes;
+    const __m256i i = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(ci));
+    const V3 x = gather3(pt.x.data(), i);
+    const R r = gather(pt.r.data(), i);
+    // sphere_inner_cylinder, sphere_wall (wall at rest)
+    const R rho = sqrt(x.x * x.x + x.y * x.y);
+    const M off_axis = gt(rho, splat(0));
+    const V3 n = select(off_axis, V3{x.x / rho, x.y / rho, splat(0)}, V3{splat(1), splat(0), splat(0)});
+    const R delta = -((splat(rc) - rho) - r);
+    const M touch = M(~le(delta, splat(0)));  // the scalar loop's test: delta <= 0 is apart
+    V3 f = zero3();
+    if (touch != 0) {
+      const R m = splat(1.0) / gather(pt.inv_m.data(), i);
+      const V3 w = gather3(pt.w.data(), i);
+      const V3 vc = (gather3(pt.v.data(), i) - zero3()) + cross(r * w, n);
+      const R vn = dot(vc, n);
+      const V3 vt = vc - vn * n;
+      Vec3* const xi_base = reinterpret_cast<Vec3*>(hist);
+      V3 fl, arm, xi_new;
+      law8(n, delta, r, m, vn, vt, gather3(xi_base, i), pw, dt, fl, arm, xi_new);
+      f = select(touch, fl, zero3());
+      scatter3(xi_base, i, xi_new, touch);
+      scatter3(pt.f.data(), i, gather3(pt.f.data(), i) + fl, touch);
+      scatter3(pt.t.data(), i, gather3(pt.t.data(), i) + r * arm, touch);
+    }
+    const unsigned apart = unsigned(M(~touch));
+    for (unsigned b = apart; b != 0; b &= b - 1) {
+      const Index k = ci[__builtin_ctz(b)];
+      if (act[k]) {
+        hist[k] = History{};
+        act[k] = 0;
+      }
+    }
+    for (unsigned b = touch; b != 0; b &= b - 1) act[ci[__builtin_ctz(b)]] = 1;
+    scatter3(wall_f, _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7), f);
+    _mm512_storeu_pd(axial, f.z.v);
+    const R rad = -(f.x * x.x + f.y * x.y) / rho;
+    _mm512_storeu_pd(radial, select(off_axis, rad, zero3().x).v);
+    return unsigned(touch);
   }
 
   /// Law::eval for the touching pairs ks[0..7] of the list: their history, pair force, lever
@@ -49,14 +148,36 @@ struct LaneKernel<ContactLaw<NormalHertz, TangentialMindlinPaper, RollingOff, Br
   [[gnu::always_inline]] static void eval8(const Index* ks, const Particles& pt, const PairList& list,
                                            const Params& pp, History* hist, Vec3* fpair, Vec3* arm,
                                            std::uint8_t* active, Real dt) {
-    static_assert(sizeof(History) == sizeof(Vec3), "the history must be the Mindlin xi alone");
     using namespace lanes;
     const __m256i k = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(ks));
     const __m256i ia = gather_index(list.i.data(), k), ib = gather_index(list.j.data(), k);
+    const V3 d = gather3(pt.x.data(), ib) - gather3(pt.x.data(), ia);
+    eval8(ks, k, ia, ib, d, pt, list, pp, hist, fpair, arm, active, dt);
+  }
+
+  /// The same for the touching pairs t[q..q+7] of the first sweep, which has their particles
+  /// and d = x_j - x_i already (the same bits as gathered here).
+  template <class Params, class History>
+  [[gnu::always_inline]] static void eval8(const lanes::Touching& t, std::size_t q, const Particles& pt,
+                                           const PairList& list, const Params& pp, History* hist,
+                                           Vec3* fpair, Vec3* arm, std::uint8_t* active, Real dt) {
+    using namespace lanes;
+    const __m256i k = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(t.k + q));
+    const __m256i ia = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(t.i + q));
+    const __m256i ib = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(t.j + q));
+    const V3 d{R{_mm512_loadu_pd(t.dx + q)}, R{_mm512_loadu_pd(t.dy + q)}, R{_mm512_loadu_pd(t.dz + q)}};
+    eval8(t.k + q, k, ia, ib, d, pt, list, pp, hist, fpair, arm, active, dt);
+  }
+
+  template <class Params, class History>
+  [[gnu::always_inline]] static void eval8(const Index* ks, __m256i k, __m256i ia, __m256i ib,
+                                           const lanes::V3& d, const Particles& pt,
+                                           const PairList& list, const Params& pp, History* hist,
+                                           Vec3* fpair, Vec3* arm, std::uint8_t* active, Real dt) {
+    static_assert(sizeof(History) == sizeof(Vec3), "the history must be the Mindlin xi alone");
+    using namespace lanes;
     // sphere_sphere
-    const V3 xa = gather3(pt.x.data(), ia), xb = gather3(pt.x.data(), ib);
     const R ri = gather(pt.r.data(), ia), rj = gather(pt.r.data(), ib);
-    const V3 d = xb - xa;
     const R dist = sqrt(squared_norm(d));
     const V3 n = select(gt(dist, splat(0)), V3{d.x / dist, d.y / dist, d.z / dist},
                         V3{splat(0), splat(0), splat(1)});
@@ -67,34 +188,12 @@ struct LaneKernel<ContactLaw<NormalHertz, TangentialMindlinPaper, RollingOff, Br
     const V3 vc = (gather3(pt.v.data(), ia) - gather3(pt.v.data(), ib)) + cross(ri * wa + rj * wb, n);
     const R vn = dot(vc, n);
     const V3 vt = vc - vn * n;
-    // NormalHertz::eval
-    const R e_star = splat(pp.n.e_star);
-    const R a = sqrt(r_star * delta);
-    const R fe = splat(4.0 / 3.0) * e_star * a * delta;
-    const R fd = splat(1.8257418583505538) * splat(pp.n.beta) * sqrt(splat(2.0) * e_star * a * m_star) * vn;
-    const R fn = max(fe + fd, splat(0));
-    // TangentialMindlinPaper::eval
     Vec3* const xi_base = reinterpret_cast<Vec3*>(hist);
-    const V3 xi = rotate_into_plane(gather3(xi_base, k), n) + vt * splat(dt);
-    const R fmax = splat(pp.t.mu) * fn;
-    const M none = le(fmax, splat(0)) | le(a, splat(0));
-    const R len2 = squared_norm(xi);
-    const M zero = eq(len2, splat(0));
-    const R len = sqrt(len2);
-    const R u = len * (splat(16.0) * splat(pp.t.g_star) * a) / (splat(3.0) * fmax);
-    const M slide = ge(u, splat(1));
-    const R s = splat(1) - u;
-    const R c_slide = -fmax * (splat(1) / len);
-    const R c_stick = -fmax * (splat(1) - s * sqrt(s)) / len;
-    const V3 xi_slide = xi * (splat(1) / u);
-    const V3 ft_live = select(slide, c_slide, c_stick) * xi;
-    const V3 ft = select(none | zero, zero3(), ft_live);
-    const V3 xi_new = select(none, zero3(), select(M(slide & M(~zero)), xi_slide, xi));
-    // ContactLaw::eval
-    const V3 f = -fn * n + ft;
+    V3 f, arm_k, xi_new;
+    law8(n, delta, r_star, m_star, vn, vt, gather3(xi_base, k), pp, dt, f, arm_k, xi_new);
     scatter3(xi_base, k, xi_new);
     scatter3(fpair, k, f);
-    scatter3(arm, k, cross(n, ft));
+    scatter3(arm, k, arm_k);
     for (int l = 0; l < kWidth; ++l) active[ks[l]] = 1;
   }
 };

@@ -62,14 +62,14 @@ struct TangentialMindlinPaper {
     const Real len = std::sqrt(len2);
     // u = |xi| / xi_max, xi_max = 3 mu F_n / (16 G* a)
     const Real u = len * (16.0 * p.g_star * nr.a) / (3.0 * fmax);
+    const Real inv_len = 1.0 / len;
     if (u >= 1) {  // gross sliding: |F_t| = mu F_n exactly, |xi| capped at xi_max
-      const Real inv_len = 1.0 / len;
       h.xi = xi * (1.0 / u);
       return (-fmax * inv_len) * xi;
     }
     const Real s = 1.0 - u;
     h.xi = xi;
-    return (-fmax * (1.0 - s * std::sqrt(s)) / len) * xi;
+    return (-fmax * (1.0 - s * std::sqrt(s)) * inv_len) * xi;
   }
 };
 

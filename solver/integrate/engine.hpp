@@ -340,8 +340,8 @@ class Engine final : public EngineBase {
     const std::size_t np = list_.size();
     hist_.assign(np, History{});
     active_.assign(np, 0);
-    fpair_.resize(np);
-    if constexpr (Law::kTorque) arm_.resize(np);
+    fpair_.assign(np, Vec3::Zero());  // a pair out of contact has a zero force (lanes::sweep8)
+    if constexpr (Law::kTorque) arm_.assign(np, Vec3::Zero());
     if constexpr (Law::kMoments) {
       mi_.resize(np);
       mj_.resize(np);
@@ -392,10 +392,10 @@ class Engine final : public EngineBase {
     }
     double t1 = omp_get_wtime();
     times_.neighbor += t1 - t0;
-    pair_pass(s, dt);
+    pair_pass(s, dt);  // without bridges it gathers the pair forces too
     t0 = omp_get_wtime();
     times_.pairs += t0 - t1;
-    gather(s);
+    if constexpr (Law::kReachesBeyondContact) gather(s);
     wall_pass(s, dt);
     if constexpr (Law::kMoments) apply_moments(s, dt);
     t1 = omp_get_wtime();
@@ -416,6 +416,10 @@ class Engine final : public EngineBase {
   /// Hertz-Mindlin benchmark). With bridges, a third of the listed pairs touch and many
   /// more act apart: one sweep was 10 % faster there (measured), so they keep it. The
   /// arithmetic per pair is the same either way.
+  /// The two-sweep pass runs chunk by chunk (kChunk pairs) and gathers each particle's forces
+  /// as soon as its pairs are done (gather_one), while they are still in cache; each thread
+  /// takes whole rows. The gather's order is the list's, so neither the chunks nor the threads
+  /// change a bit.
   void pair_pass(System& s, Real dt) {
     const Particles& p = s.p;
     const std::size_t np = list_.size();
@@ -428,48 +432,117 @@ class Engine final : public EngineBase {
           apart_pair(p, k);
       }
     } else {
-      if (touching_.size() < std::size_t(omp_get_max_threads()))
-        touching_.resize(omp_get_max_threads());
+      const std::size_t nthreads = std::size_t(omp_get_max_threads());
+      if (touching_.size() < nthreads) touching_.resize(nthreads);
+      if (deferred_.size() < nthreads) deferred_.resize(nthreads);
+      if constexpr (Law::kMoments) roll_.resize(p.size());
 #pragma omp parallel
       {
         const std::size_t nt = std::size_t(omp_get_num_threads());
         const std::size_t t = std::size_t(omp_get_thread_num());
-        const std::size_t lo = np * t / nt, hi = np * (t + 1) / nt;
-        std::vector<Index>& buf = touching_[t];
-        if (buf.size() < hi - lo) buf.resize(hi - lo);
-        Index* const touch = buf.data();  // a local cursor: no shared line written per pair
-        std::size_t n_touch = 0;
-        std::size_t k = lo;
+        // each thread a run of whole rows (particles [plo, phi)), about np/nt pairs
+        const std::size_t plo = t == 0 ? 0 : row_split(np * t / nt);
+        const std::size_t phi = t + 1 == nt ? p.size() : row_split(np * (t + 1) / nt);
+        const std::size_t lo = list_.first_start[plo], hi = list_.first_start[phi];
+        const lanes::Touching tb = touching_[t].fit(hi - lo);
+        Index* const touch = tb.k;  // a local cursor: no shared line written per pair
+        std::vector<Index>& later = deferred_[t];
+        later.clear();
+        std::size_t n_touch = 0;  // touch[0, n_touch): touching, not yet evaluated
+        std::size_t next = plo;   // particles [plo, next) are gathered or deferred
+        // Gathers particle i as soon as its pairs are done, while they are still in cache:
+        // its pairs as first are its row, those as second lie in earlier rows (i < j). A
+        // particle with a pair in another thread's rows waits for the barrier.
+        auto gather_done = [&](std::size_t done) {
+          for (; next < phi && std::size_t(list_.first_start[next + 1]) <= done; ++next) {
+            const Index s0 = list_.second_start[next];
+            // its earliest pair as second (the smallest k) is in this thread's rows
+            if (s0 == list_.second_start[next + 1] || std::size_t(list_.second_pair[s0]) >= lo)
+              gather_one(s, next);
+            else
+              later.push_back(Index(next));
+          }
+        };
+        for (std::size_t k = lo; k < hi;) {
+          const std::size_t end = std::min(hi, k + kChunk);
 #if DEM_HAVE_LANES
-        if constexpr (LaneKernel<Law>::kAvailable) {  // eight consecutive pairs at a time
-          static_assert(Law::kTorque && !Law::kMoments, "a lane law has a lever arm and no moments");
-          for (; k + lanes::kWidth <= hi; k += lanes::kWidth) {
-            unsigned reset = lanes::sweep8(k, p.x.data(), list_.i.data(), list_.j.data(),
-                                           list_.rsum.data(), fpair_.data(), arm_.data(),
-                                           active_.data(), touch, n_touch);
-            for (; reset != 0; reset &= reset - 1) {
-              const std::size_t kk = k + std::size_t(__builtin_ctz(reset));
-              hist_[kk] = History{};
-              active_[kk] = 0;
+          if constexpr (LaneKernel<Law>::kAvailable) {  // eight consecutive pairs at a time
+            static_assert(Law::kTorque && !Law::kMoments, "a lane law has a lever arm and no moments");
+            for (; k + lanes::kWidth <= end; k += lanes::kWidth) {
+              unsigned reset = lanes::sweep8(k, p.x.data(), list_.i.data(), list_.j.data(),
+                                             list_.rsum.data(), fpair_.data(), arm_.data(),
+                                             active_.data(), tb, n_touch);
+              for (; reset != 0; reset &= reset - 1) {
+                const std::size_t kk = k + std::size_t(__builtin_ctz(reset));
+                hist_[kk] = History{};
+                active_[kk] = 0;
+              }
             }
           }
-        }
 #endif
-        for (; k < hi; ++k) {
-          if (touching(p, k))
-            touch[n_touch++] = Index(k);
-          else
-            apart_pair(p, k);
+          for (; k < end; ++k) {
+            if (touching(p, k)) {
+              if constexpr (LaneKernel<Law>::kAvailable) {  // what sweep8 keeps of the pair
+                const Index a = list_.i[k], b = list_.j[k];
+                tb.i[n_touch] = a;
+                tb.j[n_touch] = b;
+                tb.dx[n_touch] = p.x[b].x() - p.x[a].x();
+                tb.dy[n_touch] = p.x[b].y() - p.x[a].y();
+                tb.dz[n_touch] = p.x[b].z() - p.x[a].z();
+              }
+              touch[n_touch++] = Index(k);
+            } else {
+              apart_pair(p, k);
+            }
+          }
+          std::size_t q = 0;
+          if constexpr (LaneKernel<Law>::kAvailable) {  // eight at a time; the rest waits
+            for (; q + lanes::kWidth <= n_touch; q += lanes::kWidth)
+              LaneKernel<Law>::eval8(tb, q, p, list_, pp_, hist_.data(), fpair_.data(),
+                                     arm_.data(), active_.data(), dt);
+            if (k == hi)
+              for (; q < n_touch; ++q) contact_pair(p, std::size_t(touch[q]), dt);
+          } else {
+            for (; q < n_touch; ++q) contact_pair(p, std::size_t(touch[q]), dt);
+          }
+          // every pair below `done` is settled: those not yet evaluated are the last few
+          const std::size_t done = q < n_touch ? std::size_t(touch[q]) : k;
+          if (q > 0 && q < n_touch) {
+            std::copy(tb.k + q, tb.k + n_touch, tb.k);
+            if constexpr (LaneKernel<Law>::kAvailable) {
+              std::copy(tb.i + q, tb.i + n_touch, tb.i);
+              std::copy(tb.j + q, tb.j + n_touch, tb.j);
+              std::copy(tb.dx + q, tb.dx + n_touch, tb.dx);
+              std::copy(tb.dy + q, tb.dy + n_touch, tb.dy);
+              std::copy(tb.dz + q, tb.dz + n_touch, tb.dz);
+            }
+          }
+          n_touch -= q;
+          gather_done(done);
         }
-        std::size_t q = 0;
-        if constexpr (LaneKernel<Law>::kAvailable) {  // eight at a time, the rest one by one
-          for (; q + lanes::kWidth <= n_touch; q += lanes::kWidth)
-            LaneKernel<Law>::eval8(touch + q, p, list_, pp_, hist_.data(), fpair_.data(),
-                                   arm_.data(), active_.data(), dt);
+        gather_done(hi);
+#pragma omp barrier
+        // the waiting particles of all threads, shared out evenly
+        std::size_t total = 0;
+        for (std::size_t u = 0; u < nt; ++u) total += deferred_[u].size();
+        std::size_t from = total * t / nt, to = total * (t + 1) / nt, base = 0;
+        for (std::size_t u = 0; u < nt && from < to; ++u) {
+          const std::vector<Index>& d = deferred_[u];
+          for (; from < to && from - base < d.size(); ++from) gather_one(s, std::size_t(d[from - base]));
+          base += d.size();
         }
-        for (; q < n_touch; ++q) contact_pair(p, std::size_t(touch[q]), dt);
       }
     }
+  }
+
+  /// Pairs per chunk of the fused pair pass + gather (~100 kB of pair forces and lever arms):
+  /// 1,024, 2,048 and 4,096 measured within noise of each other on the dense benchmark.
+  static constexpr std::size_t kChunk = 2048;
+
+  /// The first particle whose row starts at or after pair k (rows are contiguous, by i).
+  std::size_t row_split(std::size_t k) const {
+    const auto& fs = list_.first_start;
+    return std::size_t(std::lower_bound(fs.begin(), fs.end() - 1, Index(k)) - fs.begin());
   }
 
   [[gnu::always_inline]] bool touching(const Particles& p, std::size_t k) const {
@@ -531,31 +604,35 @@ class Engine final : public EngineBase {
                         1.0 / p.inv_m[i]);
   }
 
-  /// Per particle, in the list's fixed order: weight + pair forces and torques.
+  /// Per particle, in the list's fixed order: weight + pair forces and torques. Only the
+  /// one-sweep pair pass (laws with bridges) needs it; the two-sweep pass gathers as it goes.
   void gather(System& s) {
-    Particles& p = s.p;
-    const std::size_t n = p.size();
+    const std::size_t n = s.p.size();
     if constexpr (Law::kMoments) roll_.resize(n);
-    const Vec3 g = s.gravity;
 #pragma omp parallel for schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
-      Vec3 f = p.m[i] * g;
-      Vec3 arm = Vec3::Zero(), mom = Vec3::Zero();
-      for (Index k = list_.first_start[i]; k < list_.first_start[i + 1]; ++k) {
-        f += fpair_[k];
-        if constexpr (Law::kTorque) arm += arm_[k];
-        if constexpr (Law::kMoments) mom += mi_[k];
-      }
-      for (Index q = list_.second_start[i]; q < list_.second_start[i + 1]; ++q) {
-        const Index k = list_.second_pair[q];
-        f -= fpair_[k];
-        if constexpr (Law::kTorque) arm += arm_[k];
-        if constexpr (Law::kMoments) mom += mj_[k];
-      }
-      p.f[i] = f;
-      if constexpr (Law::kTorque) p.t[i] = p.r[i] * arm;
-      if constexpr (Law::kMoments) roll_[i] = mom;
+    for (std::size_t i = 0; i < n; ++i) gather_one(s, i);
+  }
+
+  /// Weight + pair forces (and torques, rolling moments) of particle i: its pairs as first,
+  /// then as second, each ascending. The order is the list's alone, never the threads'.
+  [[gnu::always_inline]] void gather_one(System& s, std::size_t i) {
+    Particles& p = s.p;
+    Vec3 f = p.m[i] * s.gravity;
+    Vec3 arm = Vec3::Zero(), mom = Vec3::Zero();
+    for (Index k = list_.first_start[i]; k < list_.first_start[i + 1]; ++k) {
+      f += fpair_[k];
+      if constexpr (Law::kTorque) arm += arm_[k];
+      if constexpr (Law::kMoments) mom += mi_[k];
     }
+    for (Index q = list_.second_start[i]; q < list_.second_start[i + 1]; ++q) {
+      const Index k = list_.second_pair[q];
+      f -= fpair_[k];
+      if constexpr (Law::kTorque) arm += arm_[k];
+      if constexpr (Law::kMoments) mom += mj_[k];
+    }
+    p.f[i] = f;
+    if constexpr (Law::kTorque) p.t[i] = p.r[i] * arm;
+    if constexpr (Law::kMoments) roll_[i] = mom;
   }
 
   /// Moment laws act after the walls added theirs, limited per particle.
@@ -567,66 +644,43 @@ class Engine final : public EngineBase {
       p.t[i] += Law::limit_moments(roll_[i], p.w[i], p.inv_I[i], dt);
   }
 
-  /// Walls one after another (a particle may touch two), each over its candidates.
+  /// The wall loads of a block of candidates: force components and the touching count.
+  struct WallAcc {
+    Real axial = 0, radial = 0;
+    long n = 0;
+  };
+  static constexpr std::size_t kWallBlocks = 64;
+
+  /// Walls one after another (a particle may touch two), all in one parallel region. Each
+  /// wall's candidates go in kWallBlocks fixed blocks; the loads are summed per block and the
+  /// blocks in order, so the sums do not depend on the thread count.
   void wall_pass(System& s, Real dt) {
-    Particles& p = s.p;
-    WallLoads loads;
+    WallAcc part[Walls::kCount][kWallBlocks];
+#pragma omp parallel
     for (int w = 0; w < Walls::kCount; ++w) {
       const std::size_t nc = cand_[w].size();
       if (nc == 0) continue;
-#pragma omp parallel for schedule(static)
-      for (std::size_t q = 0; q < nc; ++q) {
-        const Index i = cand_[w][q];
-        const ContactGeometry cg = wall_geometry(s, w, i);
-        wall_touch_[w][q] = 0;
-        if (cg.delta <= 0) {
-          if constexpr (Law::kReachesBeyondContact) {
-            if (Law::bridged(wall_hist_[w][i])) {
-              const Vec3 f = Law::eval_separated(cg, pw_, wall_hist_[w][i]).f;
-              wall_active_[w][i] = Law::bridged(wall_hist_[w][i]);
-              wall_f_[w][q] = f;
-              p.f[i] += f;
-              continue;
-            }
-          }
-          if (wall_active_[w][i]) {
-            wall_hist_[w][i] = History{};
-            wall_active_[w][i] = 0;
-          }
-          wall_f_[w][q].setZero();
-          continue;
-        }
-        wall_touch_[w][q] = 1;
-        const PairForce pf = Law::eval(cg, pw_, wall_hist_[w][i], dt);
-        wall_active_[w][i] = 1;
-        wall_f_[w][q] = pf.f;
-        p.f[i] += pf.f;
-        if constexpr (Law::kTorque) p.t[i] += p.r[i] * pf.arm;
-        if constexpr (Law::kMoments) roll_[i] += pf.mi;
+      // a multiple of the lane width: every batch of eight in a block is full but the last
+      const std::size_t bs = ((nc + kWallBlocks - 1) / kWallBlocks + lanes::kWidth - 1) /
+                             lanes::kWidth * lanes::kWidth;
+#pragma omp for schedule(static)
+      for (std::size_t b = 0; b < kWallBlocks; ++b) {
+        const std::size_t q0 = std::min(nc, b * bs), q1 = std::min(nc, (b + 1) * bs);
+        part[w][b] = w == Walls::kDie      ? wall_block<Walls::kDie>(s, q0, q1, dt)
+                     : w == Walls::kBottom ? wall_block<Walls::kBottom>(s, q0, q1, dt)
+                                           : wall_block<Walls::kTop>(s, q0, q1, dt);
       }
+    }
+    WallLoads loads;
+    for (int w = 0; w < Walls::kCount; ++w) {
+      WallAcc a;
+      if (!cand_[w].empty())
+        for (std::size_t b = 0; b < kWallBlocks; ++b) {
+          a.axial += part[w][b].axial;
+          a.radial += part[w][b].radial;
+          a.n += part[w][b].n;
+        }
       // force on the wall = - force on the particles, positive when compressive
-      struct Acc {
-        Real axial = 0, radial = 0;
-        long n = 0;
-        Acc& operator+=(const Acc& o) {
-          axial += o.axial;
-          radial += o.radial;
-          n += o.n;
-          return *this;
-        }
-      };
-      const Acc a = blocked_sum<Acc>(nc, [&](std::size_t q) {
-        const Index i = cand_[w][q];
-        const Vec3& f = wall_f_[w][q];
-        Acc r;
-        r.n = wall_touch_[w][q];
-        r.axial = f.z();
-        if (w == Walls::kDie) {
-          const Real rho = std::sqrt(p.x[i].x() * p.x[i].x() + p.x[i].y() * p.x[i].y());
-          if (rho > 0) r.radial = -(f.x() * p.x[i].x() + f.y() * p.x[i].y()) / rho;
-        }
-        return r;
-      });
       if (w == Walls::kBottom) {
         loads.bottom = a.axial;
         loads.n_bottom = a.n;
@@ -640,6 +694,95 @@ class Engine final : public EngineBase {
       }
     }
     s.loads = loads;
+  }
+
+  /// The candidates [q0, q1) of wall W: their contacts, and the block's share of the loads.
+  template <int W>
+  [[gnu::flatten]] WallAcc wall_block(System& s, std::size_t q0, std::size_t q1, Real dt) {
+    Particles& p = s.p;
+    const Walls& wl = s.walls;
+    std::vector<History>& hist = wall_hist_[W];
+    std::vector<std::uint8_t>& act = wall_active_[W];
+    WallAcc acc;
+    std::size_t q = q0;
+#if DEM_HAVE_LANES
+    if constexpr (W == Walls::kDie && LaneKernel<Law>::kAvailable) {  // eight at a time
+      for (; q + lanes::kWidth <= q1; q += lanes::kWidth) {
+        double axial[lanes::kWidth], radial[lanes::kWidth];
+        const unsigned touch =
+            LaneKernel<Law>::die8(&cand_[W][q], wl.die_radius, p, pw_, hist.data(), act.data(),
+                                  &wall_f_[W][q], axial, radial, dt);
+        for (int l = 0; l < lanes::kWidth; ++l) {  // the loads in the scalar loop's order
+          const std::uint8_t t = (touch >> l) & 1u;
+          wall_touch_[W][q + std::size_t(l)] = t;
+          acc.n += t;
+          acc.axial += axial[l];
+          acc.radial += radial[l];
+        }
+      }
+    }
+#endif
+    for (; q < q1; ++q) {
+      const Index i = cand_[W][q];
+      if constexpr (!Law::kReachesBeyondContact) {
+        // apart (the geometry's own gap, same bits): no contact geometry, nothing to add
+        const Real gap = W == Walls::kDie
+                             ? wl.die_radius - std::sqrt(p.x[i].x() * p.x[i].x() + p.x[i].y() * p.x[i].y()) - p.r[i]
+                         : W == Walls::kBottom ? (p.x[i].z() - wl.bottom_z) - p.r[i]
+                                               : (wl.top_z - p.x[i].z()) - p.r[i];
+        if (-gap <= 0) {
+          if (act[i]) {
+            hist[i] = History{};
+            act[i] = 0;
+          }
+          wall_f_[W][q].setZero();
+          wall_touch_[W][q] = 0;
+          continue;  // its loads are zeros
+        }
+      }
+      const ContactGeometry cg =
+          W == Walls::kDie
+              ? sphere_inner_cylinder(wl.die_radius, p.x[i], p.r[i], p.v[i], p.w[i], 1.0 / p.inv_m[i])
+              : sphere_plane(W == Walls::kBottom ? wl.bottom_z : wl.top_z, W == Walls::kBottom,
+                             p.x[i], p.r[i], p.v[i], p.w[i], W == Walls::kTop ? wl.top_vz : 0.0,
+                             1.0 / p.inv_m[i]);
+      Vec3 f = Vec3::Zero();
+      std::uint8_t touch = 0;
+      if (cg.delta <= 0) {
+        if constexpr (Law::kReachesBeyondContact) {
+          if (Law::bridged(hist[i])) {
+            f = Law::eval_separated(cg, pw_, hist[i]).f;
+            act[i] = Law::bridged(hist[i]);
+            p.f[i] += f;
+          } else if (act[i]) {
+            hist[i] = History{};
+            act[i] = 0;
+          }
+        } else if (act[i]) {
+          hist[i] = History{};
+          act[i] = 0;
+        }
+      } else {
+        touch = 1;
+        const PairForce pf = Law::eval(cg, pw_, hist[i], dt);
+        act[i] = 1;
+        f = pf.f;
+        p.f[i] += pf.f;
+        if constexpr (Law::kTorque) p.t[i] += p.r[i] * pf.arm;
+        if constexpr (Law::kMoments) roll_[i] += pf.mi;
+      }
+      wall_f_[W][q] = f;
+      wall_touch_[W][q] = touch;
+      acc.n += touch;
+      acc.axial += f.z();
+      Real radial = 0;
+      if constexpr (W == Walls::kDie) {
+        const Real rho = std::sqrt(p.x[i].x() * p.x[i].x() + p.x[i].y() * p.x[i].y());
+        if (rho > 0) radial = -(f.x() * p.x[i].x() + f.y() * p.x[i].y()) / rho;
+      }
+      acc.radial += radial;
+    }
+    return acc;
   }
 
   Params pp_, pw_;
@@ -661,7 +804,26 @@ class Engine final : public EngineBase {
   std::vector<Real> wall_fn_[Walls::kCount], wall_ft_[Walls::kCount], wall_ov_[Walls::kCount],
       wall_e_[Walls::kCount];
   std::unique_ptr<BondSet> bonds_;  // only in runs with bonds
-  std::vector<std::vector<Index>> touching_;  // per thread: touching pairs of its block
+  struct TouchBuf {  // the arrays of a lanes::Touching, kWidth slots of slack
+    std::vector<Index> k, i, j;
+    std::vector<Real> dx, dy, dz;
+    lanes::Touching fit(std::size_t n) {
+      n += lanes::kWidth;
+      if (k.size() < n) {
+        k.resize(n);
+        if constexpr (LaneKernel<Law>::kAvailable) {
+          i.resize(n);
+          j.resize(n);
+          dx.resize(n);
+          dy.resize(n);
+          dz.resize(n);
+        }
+      }
+      return {k.data(), i.data(), j.data(), dx.data(), dy.data(), dz.data()};
+    }
+  };
+  std::vector<TouchBuf> touching_;  // per thread: the touching pairs of its block
+  std::vector<std::vector<Index>> deferred_;  // per thread: particles gathered after the barrier  // per thread: touching pairs of its block
 };
 
 }  // namespace dem

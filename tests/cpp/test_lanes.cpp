@@ -22,6 +22,7 @@ using dem::Vec3;
 using Law = dem::ContactLaw<dem::NormalHertz, dem::TangentialMindlinPaper>;
 
 bool same_bits(const Vec3& a, const Vec3& b) { return std::memcmp(a.data(), b.data(), sizeof(Vec3)) == 0; }
+bool same_bits(Real a, Real b) { return std::memcmp(&a, &b, sizeof(Real)) == 0; }
 
 struct Setup {
   dem::Particles p;
@@ -175,16 +176,47 @@ dem::System lattice(int side) {
   return s;
 }
 
+/// The lattice centred on the axis of a die of radius 150 um that cuts through its outer
+/// columns: the particles reaching more than 1.5 um into the wall are left out, the rest press
+/// on it or move into it and off it again. Only the die is active.
+dem::System lattice_in_die() {
+  const dem::System l = lattice(8);
+  const Real rd = 150e-6, c = 3.5 * 48e-6;
+  dem::System s;
+  std::vector<std::size_t> keep;
+  for (std::size_t q = 0; q < l.p.size(); ++q) {
+    const Vec3 x = l.p.x[q] - Vec3(c, c, 0);
+    if (std::hypot(x.x(), x.y()) + l.p.r[q] <= rd + 1.5e-6) keep.push_back(q);
+  }
+  s.p.resize(keep.size());
+  for (std::size_t q = 0; q < keep.size(); ++q) {
+    s.p.id[q] = std::int64_t(q);
+    s.p.r[q] = l.p.r[keep[q]];
+    s.p.x[q] = l.p.x[keep[q]] - Vec3(c, c, 0);
+    s.p.v[q] = l.p.v[keep[q]];
+    s.p.w[q] = l.p.w[keep[q]];
+  }
+  s.p.set_mass(5170, 1.0);
+  for (bool& a : s.walls.active) a = false;
+  s.walls.active[dem::Walls::kDie] = true;
+  s.walls.die_radius = rd;
+  return s;
+}
+
 template <class L>
-dem::System run_engine(int threads, int steps, Real restitution) {
+dem::System run_engine(int threads, int steps, Real restitution, bool die = false,
+                       long* most_on_die = nullptr) {
   omp_set_num_threads(threads);
-  dem::System s = lattice(8);
+  dem::System s = die ? lattice_in_die() : lattice(8);
   const dem::Material mat{5170, 9.0e9, 0.29};
   const auto pp = L::make(dem::mix(mat, mat, 0.3, restitution));
   dem::Engine<L> eng(pp, pp, 12.5e-6, 0.0);
   const Real dt = 1.0e-8;
   eng.prime(s, dt);
-  for (int k = 0; k < steps; ++k) eng.step(s, dt);
+  for (int k = 0; k < steps; ++k) {
+    eng.step(s, dt);
+    if (most_on_die) *most_on_die = std::max(*most_on_die, s.loads.n_die);
+  }
   return s;
 }
 
@@ -194,6 +226,11 @@ bool same_state(const dem::System& a, const dem::System& b) {
         !same_bits(a.p.w[q], b.p.w[q]) || !same_bits(a.p.f[q], b.p.f[q]) || !same_bits(a.p.t[q], b.p.t[q]))
       return false;
   return true;
+}
+
+bool same_loads(const dem::System& a, const dem::System& b) {
+  return same_bits(a.loads.die_radial, b.loads.die_radial) &&
+         same_bits(a.loads.die_axial, b.loads.die_axial) && a.loads.n_die == b.loads.n_die;
 }
 
 }  // namespace
@@ -206,6 +243,21 @@ TEST(Lanes, EnginePairPassSameBitsAsScalarLoopWithOneAndTwoThreads) {
     const dem::System ref = run_engine<ScalarHertzMindlin>(1, 600, e);
     EXPECT_TRUE(same_state(run_engine<Law>(1, 600, e), ref)) << "1 thread, e = " << e;
     EXPECT_TRUE(same_state(run_engine<Law>(2, 600, e), ref)) << "2 threads, e = " << e;
+  }
+}
+
+TEST(Lanes, EngineDieWallSameBitsAsScalarLoopWithOneAndTwoThreads) {
+  // the die's candidates in lanes (die8) and scalar tails against the scalar law alone:
+  // particle state and the die loads, bit for bit
+  for (Real e : {1.0, 0.5}) {
+    long most = 0;
+    const dem::System ref = run_engine<ScalarHertzMindlin>(1, 600, e, true, &most);
+    ASSERT_GE(most, 24) << "the die must carry contacts for this test to mean anything";
+    for (int threads : {1, 2}) {
+      const dem::System lanes = run_engine<Law>(threads, 600, e, true);
+      EXPECT_TRUE(same_state(lanes, ref)) << threads << " thread(s), e = " << e;
+      EXPECT_TRUE(same_loads(lanes, ref)) << threads << " thread(s), e = " << e;
+    }
   }
 }
 #endif

@@ -55,7 +55,7 @@ TINY_TARGET = 0.702
 # The tiny scene through all four stages of the study: plastic contacts (so that the compact
 # keeps its shape), unloading, removal of the die, a damped relaxation (10,000 steps: 3,000 left
 # particles moving at 0.15 m/s when bonded), bonding (radius reading
-# min_radius, so that a few bonds break within 6 % strain) and unconfined compression.
+# min_radius, so that a few bonds break before the peak, near 8 % strain) and unconfined compression.
 TINY_BONDED_SCENE = (
     TINY_SCENE.replace("  normal: hertz\n", "  normal: thornton_ning\n  yield_pressure: 300.0e6\n")
     .replace("stages:\n", "bonds:\n  model: parallel\n  radius_reading: min_radius\nstages:\n")
@@ -66,7 +66,7 @@ TINY_BONDED_SCENE = (
   - type: bond
   - type: compress
     velocity: 0.2
-    final_strain: 0.06
+    final_strain: 0.1
     snapshot_strains: [0.011, 0.0251, 0.0456]
 """
 )
