@@ -18,6 +18,7 @@
 #include "contact/lanes_hertz_mindlin.hpp"
 #include "core/system.hpp"
 #include "geometry/contact_geometry.hpp"
+#include "integrate/kick.hpp"
 #include "io/archive.hpp"
 #include "neighbors/verlet_list.hpp"
 
@@ -244,47 +245,32 @@ class Engine final : public EngineBase {
     if (bonds_) bonds_->state(a);
   }
 
+  /// Velocity Verlet: half kick and drift, forces, half kick; eight particles at a time
+  /// (integrate/kick.hpp), the same bits as one by one.
   template <bool kDamp, bool kRot>
   void step_impl(System& s, Real dt) {
     Particles& p = s.p;
     const std::size_t n = p.size();
+    constexpr std::size_t kW = lanes::kWidth;
+    const std::size_t nb = (n + kW - 1) / kW;
     const Real h = 0.5 * dt;
     const Real alpha = s.local_damping;
     double t0 = omp_get_wtime();
 #pragma omp parallel for schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
-      p.v[i] += h * p.inv_m[i] * damped<kDamp>(p.f[i], p.v[i], alpha);
-      p.x[i] += dt * p.v[i];
-      if constexpr (kRot) p.w[i] += h * p.inv_I[i] * damped<kDamp>(p.t[i], p.w[i], alpha);
-    }
+    for (std::size_t b = 0; b < nb; ++b)
+      kick::first<kDamp, kRot>(p, b * kW, std::min(n, (b + 1) * kW), h, dt, alpha);
     s.walls.top_z += s.walls.top_vz * dt;
     times_.integrate += omp_get_wtime() - t0;
     forces(s, dt);
     t0 = omp_get_wtime();
     int bad = 0;
 #pragma omp parallel for schedule(static) reduction(| : bad)
-    for (std::size_t i = 0; i < n; ++i) {
-      p.v[i] += h * p.inv_m[i] * damped<kDamp>(p.f[i], p.v[i], alpha);
-      if constexpr (kRot) p.w[i] += h * p.inv_I[i] * damped<kDamp>(p.t[i], p.w[i], alpha);
-      bad |= !(p.v[i].squaredNorm() * dt * dt < 0.04 * p.r[i] * p.r[i]);  // also catches NaN
-    }
+    for (std::size_t b = 0; b < nb; ++b)
+      bad |= int(kick::second<kDamp, kRot>(p, b * kW, std::min(n, (b + 1) * kW), h, dt, alpha));
     s.time += dt;
     ++s.step;
     times_.integrate += omp_get_wtime() - t0;
     if (bad) report_instability(s, dt);
-  }
-
-  template <bool kDamp>
-  static Vec3 damped(const Vec3& f, const Vec3& v, Real alpha) {
-    if constexpr (!kDamp) {
-      return f;
-    } else {
-      // Cundall's local damping: -alpha |F_k| sign(v_k), componentwise
-      Vec3 out;
-      for (int k = 0; k < 3; ++k)
-        out[k] = f[k] - alpha * std::abs(f[k]) * (v[k] > 0 ? 1.0 : (v[k] < 0 ? -1.0 : 0.0));
-      return out;
-    }
   }
 
   [[noreturn]] void report_instability(const System& s, Real dt) const {

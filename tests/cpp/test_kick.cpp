@@ -1,0 +1,104 @@
+// The velocity-Verlet kicks eight particles at a time (integrate/kick.hpp) against the one-by-one
+// form: the same bits for position, velocity and angular velocity, with and without local
+// damping and rotation, on values that take every branch of the damping sign (v > 0, v < 0,
+// v = 0, -0) and both signs of the force; and the instability flag raised by any one lane.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <random>
+#include <vector>
+
+#include "integrate/kick.hpp"
+
+namespace {
+
+using dem::Particles;
+using dem::Real;
+
+Particles make(std::mt19937_64& rng, std::size_t n) {
+  std::uniform_real_distribution<Real> u(-1, 1);
+  Particles p;
+  p.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    p.r[i] = 12.5e-6 + 25e-6 * (0.5 * (u(rng) + 1));
+    p.m[i] = 5170 * 4.0 / 3.0 * M_PI * p.r[i] * p.r[i] * p.r[i];
+    p.inv_m[i] = 1 / p.m[i];
+    p.inv_I[i] = 1 / (0.4 * p.m[i] * p.r[i] * p.r[i]);
+    for (int k = 0; k < 3; ++k) {
+      p.x[i][k] = 1e-3 * u(rng);
+      // a quarter of the components exactly zero (and some -0): the damping's third branch
+      const Real pick = u(rng);
+      p.v[i][k] = pick < -0.5 ? 0.0 : (pick < -0.4 ? -0.0 : 1e-2 * u(rng));
+      p.w[i][k] = pick > 0.6 ? 0.0 : 1e2 * u(rng);
+      p.f[i][k] = 1e-6 * u(rng);
+      p.t[i][k] = 1e-12 * u(rng);
+    }
+  }
+  return p;
+}
+
+bool same_bits(const Particles& a, const Particles& b) {
+  const std::size_t bytes = a.size() * sizeof(dem::Vec3);
+  return std::memcmp(a.x.data(), b.x.data(), bytes) == 0 && std::memcmp(a.v.data(), b.v.data(), bytes) == 0 &&
+         std::memcmp(a.w.data(), b.w.data(), bytes) == 0;
+}
+
+template <bool kDamp, bool kRot>
+void check_same_bits() {
+  std::mt19937_64 rng(17);
+  const std::size_t n = 8 * 40 + 5;  // full batches and a short last one
+  const Particles start = make(rng, n);
+  Particles lanes = start;
+  Particles scalar = start;
+  const Real dt = 1.0349e-8, h = 0.5 * dt, alpha = 0.7;
+  for (int step = 0; step < 3; ++step) {
+    for (std::size_t b = 0; b < n; b += 8) {
+      dem::kick::first<kDamp, kRot, true>(lanes, b, std::min(n, b + 8), h, dt, alpha);
+      dem::kick::first<kDamp, kRot, false>(scalar, b, std::min(n, b + 8), h, dt, alpha);
+    }
+    ASSERT_TRUE(same_bits(lanes, scalar)) << "after the first kick of step " << step;
+    for (std::size_t b = 0; b < n; b += 8) {
+      const bool bl = dem::kick::second<kDamp, kRot, true>(lanes, b, std::min(n, b + 8), h, dt, alpha);
+      const bool bs = dem::kick::second<kDamp, kRot, false>(scalar, b, std::min(n, b + 8), h, dt, alpha);
+      ASSERT_FALSE(bl);
+      ASSERT_FALSE(bs);
+    }
+    ASSERT_TRUE(same_bits(lanes, scalar)) << "after the second kick of step " << step;
+  }
+  // the kicks moved something: a test of nothing would pass too
+  int moved = 0;
+  for (std::size_t i = 0; i < n; ++i) moved += lanes.x[i] != start.x[i] && lanes.v[i] != start.v[i];
+  EXPECT_GT(moved, int(n) / 2);
+  const bool w_same = std::memcmp(lanes.w.data(), start.w.data(), n * sizeof(dem::Vec3)) == 0;
+  EXPECT_EQ(w_same, !kRot) << "w changes exactly when rotation is integrated";
+}
+
+TEST(Kick, LanesSameBitsAsScalarUndamped) { check_same_bits<false, true>(); }
+TEST(Kick, LanesSameBitsAsScalarDamped) { check_same_bits<true, true>(); }
+TEST(Kick, LanesSameBitsAsScalarWithoutRotation) { check_same_bits<false, false>(); }
+TEST(Kick, LanesSameBitsAsScalarDampedWithoutRotation) { check_same_bits<true, false>(); }
+
+TEST(Kick, EveryLaneRaisesTheInstabilityFlag) {
+  const Real dt = 1.0349e-8, h = 0.5 * dt;
+  for (int lane = 0; lane < 8; ++lane)
+    for (int kind = 0; kind < 4; ++kind) {
+      std::mt19937_64 rng(3);
+      Particles p = make(rng, 8);
+      const int k = kind % 3;
+      // 0.2 r per step is the limit: a velocity of 0.25 r / dt along one axis, or NaN
+      p.v[lane][k] = kind == 3 ? std::numeric_limits<Real>::quiet_NaN() : 0.25 * p.r[lane] / dt;
+      Particles q = p;
+      EXPECT_TRUE((dem::kick::second<false, true, true>(p, 0, 8, h, dt, 0.0))) << "lane " << lane;
+      EXPECT_TRUE((dem::kick::second<false, true, false>(q, 0, 8, h, dt, 0.0))) << "lane " << lane;
+    }
+  // just inside the limit: not raised
+  std::mt19937_64 rng(3);
+  Particles p = make(rng, 8);
+  p.v[5] = dem::Vec3(0.19 * p.r[5] / dt, 0, 0);
+  EXPECT_FALSE((dem::kick::second<false, true, true>(p, 0, 8, h, dt, 0.0)));
+}
+
+}  // namespace
