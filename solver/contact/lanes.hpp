@@ -89,6 +89,34 @@ struct V3 {
   return {z, z, z};
 }
 
+/// Eight Vec3 in a row are 24 doubles, three registers (x0 y0 z0 x1 ... z7): their x, y and z
+/// components, one register each.
+[[gnu::always_inline]] inline V3 load_rows8(const Vec3* base) {
+  static_assert(sizeof(Vec3) == 3 * sizeof(double), "Vec3 must be three packed doubles");
+  const double* b = base->data();
+  const __m512d a = _mm512_loadu_pd(b), c = _mm512_loadu_pd(b + 8), e = _mm512_loadu_pd(b + 16);
+  // from a|c: indices 0..15; the rest from e (its own indices 0..7)
+  __m512d x = _mm512_permutex2var_pd(a, _mm512_set_epi64(0, 0, 15, 12, 9, 6, 3, 0), c);
+  x = _mm512_mask_permutexvar_pd(x, 0xC0, _mm512_set_epi64(5, 2, 0, 0, 0, 0, 0, 0), e);
+  __m512d y = _mm512_permutex2var_pd(a, _mm512_set_epi64(0, 0, 0, 13, 10, 7, 4, 1), c);
+  y = _mm512_mask_permutexvar_pd(y, 0xE0, _mm512_set_epi64(6, 3, 0, 0, 0, 0, 0, 0), e);
+  __m512d z = _mm512_permutex2var_pd(a, _mm512_set_epi64(0, 0, 0, 14, 11, 8, 5, 2), c);
+  z = _mm512_mask_permutexvar_pd(z, 0xE0, _mm512_set_epi64(7, 4, 1, 0, 0, 0, 0, 0), e);
+  return {{x}, {y}, {z}};
+}
+/// Eight per-particle values c in the order of the three registers of eight Vec3 in a row:
+/// c0 c0 c0 c1 c1 c1 c2 c2 | c2 c3 c3 c3 c4 c4 c4 c5 | c5 c5 c6 c6 c6 c7 c7 c7.
+struct Rows3 {
+  R r[3];
+};
+[[gnu::always_inline]] inline Rows3 spread_rows8(R c8) {
+  const __m512i ia = _mm512_set_epi64(2, 2, 1, 1, 1, 0, 0, 0);
+  const __m512i ib = _mm512_set_epi64(5, 4, 4, 4, 3, 3, 3, 2);
+  const __m512i ic = _mm512_set_epi64(7, 7, 7, 6, 6, 6, 5, 5);
+  return {{{_mm512_maskz_permutexvar_pd(0xFF, ia, c8.v)}, {_mm512_maskz_permutexvar_pd(0xFF, ib, c8.v)},
+           {_mm512_maskz_permutexvar_pd(0xFF, ic, c8.v)}}};
+}
+
 /// Element idx[l] of a double array, per lane.
 [[gnu::always_inline]] inline R gather(const double* base, __m256i idx) {
   return {_mm512_mask_i32gather_pd(_mm512_setzero_pd(), 0xFF, idx, base, 8)};

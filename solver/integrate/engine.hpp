@@ -329,8 +329,8 @@ class Engine final : public EngineBase {
     fpair_.assign(np, Vec3::Zero());  // a pair out of contact has a zero force (lanes::sweep8)
     if constexpr (Law::kTorque) arm_.assign(np, Vec3::Zero());
     if constexpr (Law::kMoments) {
-      mi_.resize(np);
-      mj_.resize(np);
+      mi_.assign(np, Vec3::Zero());
+      mj_.assign(np, Vec3::Zero());
     }
     obs_fn_.assign(np, 0);
     obs_ft_.assign(np, 0);
@@ -554,15 +554,17 @@ class Engine final : public EngineBase {
         return;
       }
     }
+    // a pair that neither touches nor holds a bridge has zero forces from the step it left
+    // (or from the build on): only that step stores them
     if (active_[k]) {
       hist_[k] = History{};
       active_[k] = 0;
-    }
-    fpair_[k].setZero();
-    if constexpr (Law::kTorque) arm_[k].setZero();
-    if constexpr (Law::kMoments) {
-      mi_[k].setZero();
-      mj_[k].setZero();
+      fpair_[k].setZero();
+      if constexpr (Law::kTorque) arm_[k].setZero();
+      if constexpr (Law::kMoments) {
+        mi_[k].setZero();
+        mj_[k].setZero();
+      }
     }
   }
 
@@ -625,9 +627,21 @@ class Engine final : public EngineBase {
   void apply_moments(System& s, Real dt) {
     Particles& p = s.p;
     const std::size_t n = p.size();
+    constexpr std::size_t kW = lanes::kWidth;
+    const std::size_t nb = (n + kW - 1) / kW;
 #pragma omp parallel for schedule(static)
-    for (std::size_t i = 0; i < n; ++i)
-      p.t[i] += Law::limit_moments(roll_[i], p.w[i], p.inv_I[i], dt);
+    for (std::size_t b = 0; b < nb; ++b) {
+      const std::size_t i0 = b * kW, i1 = std::min(n, i0 + kW);
+#if DEM_HAVE_LANES
+      if constexpr (Law::Rolling::kParticleCap) {
+        if (i1 - i0 == kW) {  // eight at a time, the same bits
+          Law::Rolling::add_limited8(&roll_[i0], &p.w[i0], &p.inv_I[i0], &p.t[i0], dt);
+          continue;
+        }
+      }
+#endif
+      for (std::size_t i = i0; i < i1; ++i) p.t[i] += Law::limit_moments(roll_[i], p.w[i], p.inv_I[i], dt);
+    }
   }
 
   /// The wall loads of a block of candidates: force components and the touching count.

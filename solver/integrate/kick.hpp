@@ -49,19 +49,6 @@ template <bool kDamp, bool kRot>
 namespace detail {
 using lanes::R;
 
-/// The eight factors c of a batch in the order of its three component registers:
-/// c0 c0 c0 c1 c1 c1 c2 c2 | c2 c3 c3 c3 c4 c4 c4 c5 | c5 c5 c6 c6 c6 c7 c7 c7.
-struct Spread {
-  R a, b, c;
-};
-[[gnu::always_inline]] inline Spread spread(R c8) {
-  const __m512i ia = _mm512_set_epi64(2, 2, 1, 1, 1, 0, 0, 0);
-  const __m512i ib = _mm512_set_epi64(5, 4, 4, 4, 3, 3, 3, 2);
-  const __m512i ic = _mm512_set_epi64(7, 7, 7, 6, 6, 6, 5, 5);
-  return {{_mm512_maskz_permutexvar_pd(0xFF, ia, c8.v)}, {_mm512_maskz_permutexvar_pd(0xFF, ib, c8.v)},
-          {_mm512_maskz_permutexvar_pd(0xFF, ic, c8.v)}};
-}
-
 template <bool kDamp>
 [[gnu::always_inline]] inline R damped(R f, R v, R alpha) {
   if constexpr (!kDamp) {
@@ -76,8 +63,8 @@ template <bool kDamp>
 
 /// v += c F (damped) over the three registers of a batch, in place.
 template <bool kDamp>
-[[gnu::always_inline]] inline void kick3(double* v, const double* f, const Spread& c, R alpha) {
-  const R cs[3] = {c.a, c.b, c.c};
+[[gnu::always_inline]] inline void kick3(double* v, const double* f, const lanes::Rows3& c, R alpha) {
+  const R* cs = c.r;
   for (int r = 0; r < 3; ++r) {
     const R vr{_mm512_loadu_pd(v + 8 * r)};
     const R fr{_mm512_loadu_pd(f + 8 * r)};
@@ -85,16 +72,6 @@ template <bool kDamp>
   }
 }
 
-/// The x, y and z components of the batch's eight vectors (registers a, b, c).
-[[gnu::always_inline]] inline void split(R a, R b, R c, R& x, R& y, R& z) {
-  // from a|b: indices 0..15; the rest from c (its own indices 0..7)
-  x.v = _mm512_permutex2var_pd(a.v, _mm512_set_epi64(0, 0, 15, 12, 9, 6, 3, 0), b.v);
-  x.v = _mm512_mask_permutexvar_pd(x.v, 0xC0, _mm512_set_epi64(5, 2, 0, 0, 0, 0, 0, 0), c.v);
-  y.v = _mm512_permutex2var_pd(a.v, _mm512_set_epi64(0, 0, 0, 13, 10, 7, 4, 1), b.v);
-  y.v = _mm512_mask_permutexvar_pd(y.v, 0xE0, _mm512_set_epi64(6, 3, 0, 0, 0, 0, 0, 0), c.v);
-  z.v = _mm512_permutex2var_pd(a.v, _mm512_set_epi64(0, 0, 0, 14, 11, 8, 5, 2), b.v);
-  z.v = _mm512_mask_permutexvar_pd(z.v, 0xE0, _mm512_set_epi64(7, 4, 1, 0, 0, 0, 0, 0), c.v);
-}
 }  // namespace detail
 #endif
 
@@ -111,14 +88,14 @@ template <bool kDamp, bool kRot, bool kLanes = DEM_HAVE_LANES>
       double* v = p.v[i0].data();
       double* x = p.x[i0].data();
       const double* f = p.f[i0].data();
-      detail::kick3<kDamp>(v, f, detail::spread(hs * R{_mm512_loadu_pd(&p.inv_m[i0])}), al);
+      detail::kick3<kDamp>(v, f, lanes::spread_rows8(hs * R{_mm512_loadu_pd(&p.inv_m[i0])}), al);
       for (int r = 0; r < 3; ++r) {
         const R xr{_mm512_loadu_pd(x + 8 * r)};
         _mm512_storeu_pd(x + 8 * r, (xr + dts * R{_mm512_loadu_pd(v + 8 * r)}).v);
       }
       if constexpr (kRot)
         detail::kick3<kDamp>(p.w[i0].data(), p.t[i0].data(),
-                             detail::spread(hs * R{_mm512_loadu_pd(&p.inv_I[i0])}), al);
+                             lanes::spread_rows8(hs * R{_mm512_loadu_pd(&p.inv_I[i0])}), al);
       return;
     }
   }
@@ -137,15 +114,13 @@ template <bool kDamp, bool kRot, bool kLanes = DEM_HAVE_LANES>
       using detail::R;
       const R al = lanes::splat(alpha), hs = lanes::splat(h), dts = lanes::splat(dt);
       double* v = p.v[i0].data();
-      detail::kick3<kDamp>(v, p.f[i0].data(), detail::spread(hs * R{_mm512_loadu_pd(&p.inv_m[i0])}), al);
+      detail::kick3<kDamp>(v, p.f[i0].data(), lanes::spread_rows8(hs * R{_mm512_loadu_pd(&p.inv_m[i0])}), al);
       if constexpr (kRot)
         detail::kick3<kDamp>(p.w[i0].data(), p.t[i0].data(),
-                             detail::spread(hs * R{_mm512_loadu_pd(&p.inv_I[i0])}), al);
-      R vx, vy, vz;
-      detail::split(R{_mm512_loadu_pd(v)}, R{_mm512_loadu_pd(v + 8)}, R{_mm512_loadu_pd(v + 16)}, vx, vy,
-                    vz);
+                             lanes::spread_rows8(hs * R{_mm512_loadu_pd(&p.inv_I[i0])}), al);
+      const lanes::V3 vv = lanes::load_rows8(&p.v[i0]);
       const R r{_mm512_loadu_pd(&p.r[i0])};
-      const R lhs = (vx * vx + vy * vy + vz * vz) * dts * dts;
+      const R lhs = lanes::squared_norm(vv) * dts * dts;
       const R rhs = lanes::splat(0.04) * r * r;
       return lanes::lt(lhs, rhs) != 0xFF;
     }

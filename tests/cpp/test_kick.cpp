@@ -11,6 +11,7 @@
 #include <random>
 #include <vector>
 
+#include "contact/rolling_friction.hpp"
 #include "integrate/kick.hpp"
 
 namespace {
@@ -99,6 +100,55 @@ TEST(Kick, EveryLaneRaisesTheInstabilityFlag) {
   Particles p = make(rng, 8);
   p.v[5] = dem::Vec3(0.19 * p.r[5] / dt, 0, 0);
   EXPECT_FALSE((dem::kick::second<false, true, true>(p, 0, 8, h, dt, 0.0)));
+}
+
+}  // namespace
+
+namespace {
+
+// The particle-level cap of the paper's rolling moment (RollingConstantTorque::limit, added to
+// the torque) eight particles at a time against one by one: the same bits, on moments that are
+// capped, not capped, zero, and on particles at rest (cap 0).
+TEST(Kick, CappedRollingMomentsInLanesSameBitsAsScalar) {
+  using Rolling = dem::RollingConstantTorque;
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<Real> u(-1, 1);
+  const std::size_t n = 8 * 30;
+  const Real dt = 1.0349e-8;
+  Particles p = make(rng, n);
+  std::vector<dem::Vec3> roll(n);
+  int capped = 0, kept = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const int kind = int(i % 5);
+    if (kind == 0) p.w[i].setZero();  // at rest: cap 0
+    // |M| against the cap I |w| / dt: from far below to far above it
+    const Real cap = std::sqrt(p.w[i].squaredNorm()) / (p.inv_I[i] * dt);
+    const Real scale = kind == 1 ? 0.0 : cap * std::pow(10.0, 2 * u(rng));
+    const dem::Vec3 dir(u(rng), u(rng), u(rng));
+    roll[i] = kind == 0 ? dir * 1e-12 : dir.normalized() * scale;
+    capped += roll[i].norm() > cap;
+    kept += roll[i].norm() <= cap;
+  }
+  ASSERT_GT(capped, 50);
+  ASSERT_GT(kept, 50);
+  const Particles before = p;
+  Particles scalar = p;
+  for (std::size_t i = 0; i < n; ++i)
+    scalar.t[i] += Rolling::limit(roll[i], scalar.w[i], scalar.inv_I[i], dt);
+#if DEM_HAVE_LANES
+  for (std::size_t i = 0; i < n; i += 8) Rolling::add_limited8(&roll[i], &p.w[i], &p.inv_I[i], &p.t[i], dt);
+  EXPECT_EQ(std::memcmp(p.t.data(), scalar.t.data(), n * sizeof(dem::Vec3)), 0);
+  // what was added: the moment itself below the cap, cut to the cap above it
+  for (std::size_t i = 0; i < n; ++i) {
+    const Real added = (p.t[i] - before.t[i]).norm();
+    const Real cap = std::sqrt(p.w[i].squaredNorm()) / (p.inv_I[i] * dt);
+    const Real expect = std::min(roll[i].norm(), cap);
+    EXPECT_NEAR(added, expect, 1e-9 * std::max(expect, 1e-30) + 1e-6 * std::abs(before.t[i].norm()))
+        << "particle " << i;
+  }
+#else
+  GTEST_SKIP() << "built without AVX-512: no lane form";
+#endif
 }
 
 }  // namespace
