@@ -72,6 +72,16 @@ template <bool kDamp>
   }
 }
 
+/// v += h/m F and w += h/I T (damped) for the eight particles from i0.
+template <bool kDamp, bool kRot>
+[[gnu::always_inline]] inline void kick8(Particles& p, std::size_t i0, Real h, Real alpha) {
+  const R al = lanes::splat(alpha), hs = lanes::splat(h);
+  kick3<kDamp>(p.v[i0].data(), p.f[i0].data(), lanes::spread_rows8(hs * R{_mm512_loadu_pd(&p.inv_m[i0])}), al);
+  if constexpr (kRot)
+    kick3<kDamp>(p.w[i0].data(), p.t[i0].data(), lanes::spread_rows8(hs * R{_mm512_loadu_pd(&p.inv_I[i0])}),
+                 al);
+}
+
 }  // namespace detail
 #endif
 
@@ -84,18 +94,14 @@ template <bool kDamp, bool kRot, bool kLanes = DEM_HAVE_LANES>
   if constexpr (kLanes) {
     if (i1 - i0 == std::size_t(lanes::kWidth)) {
       using detail::R;
-      const R al = lanes::splat(alpha), dts = lanes::splat(dt), hs = lanes::splat(h);
-      double* v = p.v[i0].data();
+      detail::kick8<kDamp, kRot>(p, i0, h, alpha);
+      const R dts = lanes::splat(dt);
+      const double* v = p.v[i0].data();
       double* x = p.x[i0].data();
-      const double* f = p.f[i0].data();
-      detail::kick3<kDamp>(v, f, lanes::spread_rows8(hs * R{_mm512_loadu_pd(&p.inv_m[i0])}), al);
       for (int r = 0; r < 3; ++r) {
         const R xr{_mm512_loadu_pd(x + 8 * r)};
         _mm512_storeu_pd(x + 8 * r, (xr + dts * R{_mm512_loadu_pd(v + 8 * r)}).v);
       }
-      if constexpr (kRot)
-        detail::kick3<kDamp>(p.w[i0].data(), p.t[i0].data(),
-                             lanes::spread_rows8(hs * R{_mm512_loadu_pd(&p.inv_I[i0])}), al);
       return;
     }
   }
@@ -112,12 +118,8 @@ template <bool kDamp, bool kRot, bool kLanes = DEM_HAVE_LANES>
   if constexpr (kLanes) {
     if (i1 - i0 == std::size_t(lanes::kWidth)) {
       using detail::R;
-      const R al = lanes::splat(alpha), hs = lanes::splat(h), dts = lanes::splat(dt);
-      double* v = p.v[i0].data();
-      detail::kick3<kDamp>(v, p.f[i0].data(), lanes::spread_rows8(hs * R{_mm512_loadu_pd(&p.inv_m[i0])}), al);
-      if constexpr (kRot)
-        detail::kick3<kDamp>(p.w[i0].data(), p.t[i0].data(),
-                             lanes::spread_rows8(hs * R{_mm512_loadu_pd(&p.inv_I[i0])}), al);
+      detail::kick8<kDamp, kRot>(p, i0, h, alpha);
+      const R dts = lanes::splat(dt);
       const lanes::V3 vv = lanes::load_rows8(&p.v[i0]);
       const R r{_mm512_loadu_pd(&p.r[i0])};
       const R lhs = lanes::squared_norm(vv) * dts * dts;
