@@ -288,11 +288,7 @@ class Engine final : public EngineBase {
     throw InstabilityError(fmt::format("numerical instability at step {}", s.step));
   }
 
-  static std::uint64_t key(std::int64_t a, std::int64_t b) {
-    const auto lo = static_cast<std::uint64_t>(std::min(a, b));
-    const auto hi = static_cast<std::uint64_t>(std::max(a, b));
-    return (lo << 32) | hi;
-  }
+  static std::uint64_t key(std::int64_t a, std::int64_t b) { return pair_key(a, b); }
 
   /// Walls moved (or changed) by more than half the skin since the last build.
   bool walls_moved(const Walls& w) const {
@@ -317,7 +313,15 @@ class Engine final : public EngineBase {
       wall_hist_[w].resize(p.size());
       wall_active_[w].resize(p.size(), 0);
     }
-    const std::vector<Index> order = verlet_.build(p, list_);
+    // With bridges: beyond the skin only the pairs a bridge holds (active ones apart)
+    // can act before the next build; the rest of the reach is not listed.
+    std::vector<std::uint64_t> sticky;
+    if constexpr (Law::kReachesBeyondContact) {
+      sticky.reserve(old.size());
+      for (const auto& o : old) sticky.push_back(o.first);
+    }
+    const std::vector<Index> order =
+        verlet_.build(p, list_, Law::kReachesBeyondContact ? &sticky : nullptr);
     if (bonds_) bonds_->remap(order);
     for (int w = 0; w < Walls::kCount; ++w) {
       permute(wall_hist_[w], order);
@@ -347,9 +351,10 @@ class Engine final : public EngineBase {
         }
       }
     }
-    // Wall candidates: particles within skin + reach of a wall surface.
+    // Wall candidates: particles within the skin of a wall surface, and those a bridge
+    // holds to it (active ones: a bridge forms only on contact).
     const Walls& wl = s.walls;
-    const Real lim = verlet_.skin() + verlet_.reach();
+    const Real lim = verlet_.skin();
     for (int w = 0; w < Walls::kCount; ++w) {
       cand_[w].clear();
       if (!wl.active[w]) continue;
@@ -410,11 +415,11 @@ class Engine final : public EngineBase {
     const Particles& p = s.p;
     const std::size_t np = list_.size();
     if constexpr (Law::kReachesBeyondContact) {
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(dynamic, 1024)
       for (std::size_t k = 0; k < np; ++k) {
         if (touching(p, k))
           contact_pair(p, k, dt);
-        else
+        else if (active_[k])
           apart_pair(p, k);
       }
     } else {
@@ -597,23 +602,30 @@ class Engine final : public EngineBase {
   void gather(System& s) {
     const std::size_t n = s.p.size();
     if constexpr (Law::kMoments) roll_.resize(n);
-#pragma omp parallel for schedule(static)
-    for (std::size_t i = 0; i < n; ++i) gather_one(s, i);
+#pragma omp parallel for schedule(dynamic, 256)
+    for (std::size_t i = 0; i < n; ++i) gather_one<true>(s, i);
   }
 
   /// Weight + pair forces (and torques, rolling moments) of particle i: its pairs as first,
   /// then as second, each ascending. The order is the list's alone, never the threads'.
+  template <bool kActiveOnly = false>
   [[gnu::always_inline]] void gather_one(System& s, std::size_t i) {
     Particles& p = s.p;
     Vec3 f = p.m[i] * s.gravity;
     Vec3 arm = Vec3::Zero(), mom = Vec3::Zero();
     for (Index k = list_.first_start[i]; k < list_.first_start[i + 1]; ++k) {
+      if constexpr (kActiveOnly) {
+        if (!active_[k]) continue;
+      }
       f += fpair_[k];
       if constexpr (Law::kTorque) arm += arm_[k];
       if constexpr (Law::kMoments) mom += mi_[k];
     }
     for (Index q = list_.second_start[i]; q < list_.second_start[i + 1]; ++q) {
       const Index k = list_.second_pair[q];
+      if constexpr (kActiveOnly) {
+        if (!active_[k]) continue;
+      }
       f -= fpair_[k];
       if constexpr (Law::kTorque) arm += arm_[k];
       if constexpr (Law::kMoments) mom += mj_[k];

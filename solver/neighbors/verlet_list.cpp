@@ -22,7 +22,8 @@ void VerletList::refresh_masses(const Particles& p, PairList& out) {
   for (std::size_t k = 0; k < np; ++k) out.m_star[k] = 1.0 / (p.inv_m[out.i[k]] + p.inv_m[out.j[k]]);
 }
 
-std::vector<Index> VerletList::build(Particles& p, PairList& out) {
+std::vector<Index> VerletList::build(Particles& p, PairList& out,
+                                     const std::vector<std::uint64_t>* sticky) {
   ++builds_;
   const Index n = static_cast<Index>(p.size());
   Vec3 lo = Vec3::Constant(1e300), hi = Vec3::Constant(-1e300);
@@ -91,7 +92,15 @@ std::vector<Index> VerletList::build(Particles& p, PairList& out) {
           const long cc = (z * nc[1] + y) * nc[0] + x;
           for (Index b = std::max(cstart[cc], a + 1); b < cstart[cc + 1]; ++b) {
             const Real cut = p.r[a] + p.r[b] + extra;
-            if ((p.x[b] - p.x[a]).squaredNorm() < cut * cut) emit(b);
+            const Real d2 = (p.x[b] - p.x[a]).squaredNorm();
+            if (!(d2 < cut * cut)) continue;
+            if (sticky) {  // beyond the skin: only a pair that a bridge holds
+              const Real cut_skin = p.r[a] + p.r[b] + skin_;
+              if (!(d2 < cut_skin * cut_skin) &&
+                  !std::binary_search(sticky->begin(), sticky->end(), pair_key(p.id[a], p.id[b])))
+                continue;
+            }
+            emit(b);
           }
         }
       }

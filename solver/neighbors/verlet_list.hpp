@@ -1,9 +1,14 @@
 #pragma once
 // Cell grid + half Verlet list with a skin. A pair (i < j) is listed when
 // |x_j - x_i| < R_i + R_j + skin + reach, reach being how far beyond contact
-// the enabled effects act (0 without bridges). The list is rebuilt only when a
+// the enabled effects act (0 without bridges). With a set of sticky pairs (the
+// pairs a bridge holds), a pair beyond R_i + R_j + skin is listed only if it is
+// one of them: a bridge forms only on contact, so a pair that holds none cannot act
+// before the next build unless it is within the skin. The list is rebuilt only when a
 // particle has moved more than half the skin since the last build; each build
 // also re-sorts the particles in cell order so that neighbours sit close in memory.
+#include <algorithm>
+#include <cstdint>
 #include <vector>
 
 #include "core/particles.hpp"
@@ -39,8 +44,10 @@ class VerletList {
   bool needs_rebuild(const Particles& p) const;
 
   /// Sort particles in cell order (returns the permutation applied, see
-  /// Particles::permute) and build the list.
-  std::vector<Index> build(Particles& p, PairList& out);
+  /// Particles::permute) and build the list. `sticky` (sorted pair_key()s of particle
+  /// ids), when given, are the only pairs listed beyond R_i + R_j + skin.
+  std::vector<Index> build(Particles& p, PairList& out,
+                           const std::vector<std::uint64_t>* sticky = nullptr);
 
   /// Per-pair inverse-mass constants after the mass scaling changed.
   static void refresh_masses(const Particles& p, PairList& out);
@@ -58,6 +65,13 @@ class VerletList {
   long builds_ = 0;
   std::vector<Vec3> x_build_;
 };
+
+/// Key of the pair of particle ids a and b, either order.
+inline std::uint64_t pair_key(std::int64_t a, std::int64_t b) {
+  const auto lo = static_cast<std::uint64_t>(std::min(a, b));
+  const auto hi = static_cast<std::uint64_t>(std::max(a, b));
+  return (lo << 32) | hi;
+}
 
 /// All pairs within the cutoff by the O(N^2) definition; for tests.
 std::vector<std::pair<std::int64_t, std::int64_t>> brute_force_pairs(const Particles& p, Real skin,

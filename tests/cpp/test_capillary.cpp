@@ -464,7 +464,8 @@ TEST(CapillaryNeighbourReach, BridgeBeyondSkinActsAndReachOnlyWithBridges) {
     EXPECT_EQ(rig.eng->observe(rig.sys).n_bridges, 1);
   }
   // (b) a row of spheres along x with gaps: 0.5 skin (listed always), skin + 0.5 reach
-  // (only with the reach), skin + 2 reach (never)
+  // (within the reach: listed only while a bridge holds the pair, and none does before the
+  // spheres have touched), skin + 2 reach (never)
   const Real reach = srup;
   dem::System base;
   base.particle = kMat;
@@ -493,7 +494,28 @@ TEST(CapillaryNeighbourReach, BridgeBeyondSkinActsAndReachOnlyWithBridges) {
   EXPECT_EQ(n_reach, 4u);
   EXPECT_EQ(pairs_of("off", reach), n_skin);
   EXPECT_EQ(pairs_of("off", 0.0), n_skin);
-  EXPECT_EQ(pairs_of("pendular", reach), n_reach);
+  // no bridge yet: nothing beyond the skin can act before the next build
+  EXPECT_EQ(pairs_of("pendular", reach), n_skin);
+  // the list itself: a pair within the reach is listed when a bridge holds it (sticky), a
+  // sticky pair beyond the reach is not, and without a sticky set the reach lists them all
+  const auto listed = [&](const std::vector<std::uint64_t>* sticky) {
+    dem::Particles q = base.p;
+    dem::VerletList vl(skin, reach);
+    dem::PairList l;
+    vl.build(q, l, sticky);
+    std::vector<std::pair<std::int64_t, std::int64_t>> ids;
+    for (std::size_t k = 0; k < l.size(); ++k)
+      ids.emplace_back(std::min(q.id[l.i[k]], q.id[l.j[k]]), std::max(q.id[l.i[k]], q.id[l.j[k]]));
+    std::sort(ids.begin(), ids.end());
+    return ids;
+  };
+  using Ids = std::vector<std::pair<std::int64_t, std::int64_t>>;
+  std::vector<std::uint64_t> sticky = {dem::pair_key(1, 2), dem::pair_key(2, 3)};
+  std::sort(sticky.begin(), sticky.end());
+  EXPECT_EQ(listed(&sticky), (Ids{{0, 1}, {1, 2}, {3, 4}}));
+  const std::vector<std::uint64_t> none;
+  EXPECT_EQ(listed(&none), (Ids{{0, 1}, {3, 4}}));
+  EXPECT_EQ(listed(nullptr).size(), n_reach);
 }
 
 // Particle-wall bridge on the bottom wall (R = 1 mm, theta = 0.3 rad): the sphere

@@ -271,6 +271,40 @@ TEST(NeighborList, MatchesBruteForceBoxWithReachAndSkins) {
   }
 }
 
+// With a sticky set (the pairs bridges hold): every pair within R_i + R_j + skin, and beyond
+// it only the sticky pairs within the reach; a sticky pair beyond the reach is not listed.
+TEST(NeighborList, StickyPairsAloneBeyondTheSkin) {
+  const Real reach = 15e-6;
+  for (std::uint64_t seed : {13u, 14u}) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    Particles p = in_box(1500, Vec3(0.6e-3, 0.4e-3, 0.9e-3), seed);
+    const IdPairs skin_pairs = dem::brute_force_pairs(p, kSkin, 0);
+    const IdPairs reach_pairs = dem::brute_force_pairs(p, kSkin, reach);
+    const IdPairs far_pairs = dem::brute_force_pairs(p, kSkin, 3 * reach);
+    ASSERT_GT(reach_pairs.size(), skin_pairs.size() + 50) << "meant to have pairs in the band";
+    // every third pair of the wide cutoff is sticky: some within the skin, some in the
+    // band, some beyond the reach
+    std::vector<std::uint64_t> sticky;
+    for (std::size_t k = 0; k < far_pairs.size(); k += 3)
+      sticky.push_back(dem::pair_key(far_pairs[k].first, far_pairs[k].second));
+    std::sort(sticky.begin(), sticky.end());
+    const std::set<IdPairs::value_type> in_skin(skin_pairs.begin(), skin_pairs.end());
+    IdPairs want;
+    for (const auto& pr : reach_pairs)
+      if (in_skin.count(pr) ||
+          std::binary_search(sticky.begin(), sticky.end(), dem::pair_key(pr.first, pr.second)))
+        want.push_back(pr);
+    ASSERT_LT(want.size(), reach_pairs.size());
+    ASSERT_GT(want.size(), skin_pairs.size());
+    dem::VerletList vl(kSkin, reach);
+    dem::PairList l;
+    vl.build(p, l, &sticky);
+    const IdPairs got = list_ids(p, l);
+    ASSERT_TRUE(got == want) << describe_diff(got, want, p, kSkin, reach);
+    check_csr(p, l);
+  }
+}
+
 TEST(NeighborList, ParticlesExactlyOnCellBoundaries) {
   // Positions at the cell faces of the builder's grid, and partners just inside and
   // just outside the cutoff across those faces. Boxes many cells long make the cell
