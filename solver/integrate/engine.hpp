@@ -599,10 +599,14 @@ class Engine final : public EngineBase {
 
   /// Per particle, in the list's fixed order: weight + pair forces and torques. Only the
   /// one-sweep pair pass (laws with bridges) needs it; the two-sweep pass gathers as it goes.
+  /// Its pairs are shared out in dynamic chunks (a forming bed holds the contacts in a few
+  /// rows: a static split left one thread idle at the barrier); the gather keeps the static
+  /// split of the kicks, so each particle's force stays in the cache of the core that kicks
+  /// it (a dynamic gather slowed the dense stages).
   void gather(System& s) {
     const std::size_t n = s.p.size();
     if constexpr (Law::kMoments) roll_.resize(n);
-#pragma omp parallel for schedule(dynamic, 256)
+#pragma omp parallel for schedule(static)
     for (std::size_t i = 0; i < n; ++i) gather_one<true>(s, i);
   }
 
