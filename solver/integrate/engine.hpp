@@ -607,29 +607,22 @@ class Engine final : public EngineBase {
     const std::size_t n = s.p.size();
     if constexpr (Law::kMoments) roll_.resize(n);
 #pragma omp parallel for schedule(static)
-    for (std::size_t i = 0; i < n; ++i) gather_one<true>(s, i);
+    for (std::size_t i = 0; i < n; ++i) gather_one(s, i);
   }
 
   /// Weight + pair forces (and torques, rolling moments) of particle i: its pairs as first,
   /// then as second, each ascending. The order is the list's alone, never the threads'.
-  template <bool kActiveOnly = false>
   [[gnu::always_inline]] void gather_one(System& s, std::size_t i) {
     Particles& p = s.p;
     Vec3 f = p.m[i] * s.gravity;
     Vec3 arm = Vec3::Zero(), mom = Vec3::Zero();
     for (Index k = list_.first_start[i]; k < list_.first_start[i + 1]; ++k) {
-      if constexpr (kActiveOnly) {
-        if (!active_[k]) continue;
-      }
       f += fpair_[k];
       if constexpr (Law::kTorque) arm += arm_[k];
       if constexpr (Law::kMoments) mom += mi_[k];
     }
     for (Index q = list_.second_start[i]; q < list_.second_start[i + 1]; ++q) {
       const Index k = list_.second_pair[q];
-      if constexpr (kActiveOnly) {
-        if (!active_[k]) continue;
-      }
       f -= fpair_[k];
       if constexpr (Law::kTorque) arm += arm_[k];
       if constexpr (Law::kMoments) mom += mj_[k];
