@@ -221,7 +221,7 @@ profiles:
       compress: {velocity: 0.1}
   paper:
     # Table 1: N = 10,000, D = 1 mm (20 mean diameters), mass scaling 1e10.
-    # v sqrt(s) = 0.5: I ~ 2e-4 at the target (extrapolated). Measured (2 threads): the fill at
+    # v sqrt(s) = 0.5: I = 2.3e-4 at case 1's target (measured). Measured (2 threads): the fill at
     # physical gravity settles at t = 26 ms, 5.7e+6 steps in 39 min; case 1's compaction 6.4e+5
     # steps in 17 min; a bond + compression run 1.3e+5 steps in 7-8 min; `all` 3 h 21 min.
     threads: 2
