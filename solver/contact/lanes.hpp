@@ -10,6 +10,7 @@
 // sums apart) and replaces each branch by computing both sides and selecting. So a contact gives
 // the same bits whether it goes through the lanes or the scalar law — which matters because the
 // split of a thread's block into full batches and a scalar tail depends on the thread count.
+#include <cstddef>
 #include <cstdint>
 
 #include "core/types.hpp"
@@ -117,38 +118,70 @@ struct Rows3 {
            {_mm512_maskz_permutexvar_pd(0xFF, ic, c8.v)}}};
 }
 
-/// Element idx[l] of a double array, per lane.
-[[gnu::always_inline]] inline R gather(const double* base, __m256i idx) {
-  return {_mm512_mask_i32gather_pd(_mm512_setzero_pd(), 0xFF, idx, base, 8)};
+// Per-lane access to indexed elements. The indices of a batch are in memory (the touching
+// list, the pair list, the wall candidates), so each lane is one scalar or 256-bit load and the
+// registers are assembled by shuffles: on this core (Zen 5) that is ~2.6x faster than the
+// hardware gather (vgatherdpd: 11.3 vs 4.3 ns for eight Vec3, 4.8 vs 1.7 ns for eight doubles;
+// vscatterdpd: 12.4 vs 3.9 ns for eight Vec3, measured in isolation). The bits are the
+// elements', whichever way they are moved.
+
+/// base[id[l]] per lane.
+[[gnu::always_inline]] inline R load8(const double* base, const Index* id) {
+  const __m128d a0 = _mm_loadh_pd(_mm_load_sd(base + id[0]), base + id[1]);
+  const __m128d a1 = _mm_loadh_pd(_mm_load_sd(base + id[2]), base + id[3]);
+  const __m128d a2 = _mm_loadh_pd(_mm_load_sd(base + id[4]), base + id[5]);
+  const __m128d a3 = _mm_loadh_pd(_mm_load_sd(base + id[6]), base + id[7]);
+  const __m256d lo = _mm256_insertf128_pd(_mm256_zextpd128_pd256(a0), a1, 1);
+  const __m256d hi = _mm256_insertf128_pd(_mm256_zextpd128_pd256(a2), a3, 1);
+  return {_mm512_maskz_insertf64x4(0xFF, _mm512_castpd256_pd512(lo), hi, 1)};
 }
-/// The Vec3 at idx[l] of a Vec3 array (three doubles each), per lane.
-[[gnu::always_inline]] inline V3 gather3(const Vec3* base, __m256i idx) {
+/// The Vec3 base[id[l]] per lane (three packed doubles each): eight masked 256-bit loads
+/// (the fourth double is masked off, so the last element of an array is read safely) and an
+/// 8x4 transpose.
+[[gnu::always_inline]] inline V3 load8(const Vec3* base, const Index* id) {
   static_assert(sizeof(Vec3) == 3 * sizeof(double), "Vec3 must be three packed doubles");
   const double* b = base->data();
-  const __m256i i3 = _mm256_mullo_epi32(idx, _mm256_set1_epi32(3));
-  return {gather(b, i3), gather(b + 1, i3), gather(b + 2, i3)};
+  auto row = [&](int l) { return _mm256_maskz_loadu_pd(0x7, b + 3 * std::ptrdiff_t(id[l])); };
+  // t0 = rows 0|2, t1 = 1|3, t2 = 4|6, t3 = 5|7
+  const __m512d t0 = _mm512_maskz_insertf64x4(0xFF, _mm512_castpd256_pd512(row(0)), row(2), 1);
+  const __m512d t1 = _mm512_maskz_insertf64x4(0xFF, _mm512_castpd256_pd512(row(1)), row(3), 1);
+  const __m512d t2 = _mm512_maskz_insertf64x4(0xFF, _mm512_castpd256_pd512(row(4)), row(6), 1);
+  const __m512d t3 = _mm512_maskz_insertf64x4(0xFF, _mm512_castpd256_pd512(row(5)), row(7), 1);
+  // u0 = x0 x1 z0 z1 x2 x3 z2 z3, u1 = the y (and the masked fourth), u2, u3 the same for 4..7
+  const __m512d u0 = _mm512_maskz_unpacklo_pd(0xFF, t0, t1), u1 = _mm512_maskz_unpackhi_pd(0xFF, t0, t1);
+  const __m512d u2 = _mm512_maskz_unpacklo_pd(0xFF, t2, t3), u3 = _mm512_maskz_unpackhi_pd(0xFF, t2, t3);
+  return {{_mm512_maskz_shuffle_f64x2(0xFF, u0, u2, 0x88)}, {_mm512_maskz_shuffle_f64x2(0xFF, u1, u3, 0x88)},
+          {_mm512_maskz_shuffle_f64x2(0xFF, u0, u2, 0xDD)}};
 }
-/// Store lane l of v at base[idx[l]] (the indices of one batch are distinct).
-[[gnu::always_inline]] inline void scatter3(Vec3* base, __m256i idx, const V3& v) {
+/// Store lane l of v at base[id[l]] for the lanes in m, in lane order (a repeated index keeps
+/// the last lane's value, as a scatter does): the transpose back and eight masked 256-bit
+/// stores of three doubles each.
+[[gnu::always_inline]] inline void store8(Vec3* base, const Index* id, const V3& v, M m = 0xFF) {
+  static_assert(sizeof(Vec3) == 3 * sizeof(double), "Vec3 must be three packed doubles");
   double* b = base->data();
-  const __m256i i3 = _mm256_mullo_epi32(idx, _mm256_set1_epi32(3));
-  _mm512_i32scatter_pd(b, i3, v.x.v, 8);
-  _mm512_i32scatter_pd(b + 1, i3, v.y.v, 8);
-  _mm512_i32scatter_pd(b + 2, i3, v.z.v, 8);
+  const __m512i pairs = _mm512_setr_epi64(0, 1, 4, 5, 2, 3, 6, 7);
+  // u0 = x0 x1 z0 z1 x2 x3 z2 z3 (u2 for lanes 4..7), u1 = y0 y1 y0 y1 y2 y3 y2 y3 (u3)
+  const __m512d u0 = _mm512_maskz_permutexvar_pd(0xFF, pairs, _mm512_maskz_shuffle_f64x2(0xFF, v.x.v, v.z.v, 0x44));
+  const __m512d u2 = _mm512_maskz_permutexvar_pd(0xFF, pairs, _mm512_maskz_shuffle_f64x2(0xFF, v.x.v, v.z.v, 0xEE));
+  const __m512d u1 = _mm512_maskz_permutexvar_pd(0xFF, _mm512_setr_epi64(0, 1, 0, 1, 2, 3, 2, 3), v.y.v);
+  const __m512d u3 = _mm512_maskz_permutexvar_pd(0xFF, _mm512_setr_epi64(4, 5, 4, 5, 6, 7, 6, 7), v.y.v);
+  // t0 = rows 0|2, t1 = 1|3, t2 = 4|6, t3 = 5|7 (x y z and a fourth that is not stored)
+  const __m512d t0 = _mm512_maskz_unpacklo_pd(0xFF, u0, u1), t1 = _mm512_maskz_unpackhi_pd(0xFF, u0, u1);
+  const __m512d t2 = _mm512_maskz_unpacklo_pd(0xFF, u2, u3), t3 = _mm512_maskz_unpackhi_pd(0xFF, u2, u3);
+  auto put = [&](int l, __m256d r) {
+    _mm256_mask_storeu_pd(b + 3 * std::ptrdiff_t(id[l]), __mmask8(((m >> l) & 1u) ? 0x7 : 0), r);
+  };
+  put(0, _mm512_maskz_extractf64x4_pd(0xF, t0, 0));
+  put(1, _mm512_maskz_extractf64x4_pd(0xF, t1, 0));
+  put(2, _mm512_maskz_extractf64x4_pd(0xF, t0, 1));
+  put(3, _mm512_maskz_extractf64x4_pd(0xF, t1, 1));
+  put(4, _mm512_maskz_extractf64x4_pd(0xF, t2, 0));
+  put(5, _mm512_maskz_extractf64x4_pd(0xF, t3, 0));
+  put(6, _mm512_maskz_extractf64x4_pd(0xF, t2, 1));
+  put(7, _mm512_maskz_extractf64x4_pd(0xF, t3, 1));
 }
-/// The same for the lanes in m only.
-[[gnu::always_inline]] inline void scatter3(Vec3* base, __m256i idx, const V3& v, M m) {
-  double* b = base->data();
-  const __m256i i3 = _mm256_mullo_epi32(idx, _mm256_set1_epi32(3));
-  _mm512_mask_i32scatter_pd(b, m, i3, v.x.v, 8);
-  _mm512_mask_i32scatter_pd(b + 1, m, i3, v.y.v, 8);
-  _mm512_mask_i32scatter_pd(b + 2, m, i3, v.z.v, 8);
-}
-[[gnu::always_inline]] inline __m256i gather_index(const Index* base, __m256i idx) {
-  static_assert(sizeof(Index) == 4, "pair indices are 32-bit");
-  return _mm256_mask_i32gather_epi32(_mm256_setzero_si256(), reinterpret_cast<const int*>(base), idx,
-                                     _mm256_set1_epi32(-1), 4);
-}
+/// The lane indices 0..7, for a batch of eight consecutive elements.
+inline constexpr Index kIota[kWidth] = {0, 1, 2, 3, 4, 5, 6, 7};
 
 /// The first sweep over the eight consecutive listed pairs k..k+7: appends the touching ones
 /// (|x_j - x_i|^2 < (R_i + R_j)^2, the scalar test) to out[n_touch..] and returns the mask of
@@ -162,7 +195,7 @@ struct Rows3 {
                                               std::size_t& n_touch) {
   const __m256i ia = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(i + k));
   const __m256i ib = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(j + k));
-  const V3 d = gather3(x, ib) - gather3(x, ia);
+  const V3 d = load8(x, j + k) - load8(x, i + k);
   const R rs{_mm512_loadu_pd(rsum + k)};
   const M m = lt(squared_norm(d), rs * rs);
   const __m256i kv = _mm256_add_epi32(_mm256_set1_epi32(int(k)), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7));

@@ -100,9 +100,8 @@ struct LaneKernel<ContactLaw<NormalHertz, TangentialMindlinPaper, RollingOff, Br
                                               double* axial, double* radial, Real dt) {
     static_assert(sizeof(History) == sizeof(Vec3), "the history must be the Mindlin xi alone");
     using namespace lanes;
-    const __m256i i = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(ci));
-    const V3 x = gather3(pt.x.data(), i);
-    const R r = gather(pt.r.data(), i);
+    const V3 x = load8(pt.x.data(), ci);
+    const R r = load8(pt.r.data(), ci);
     // sphere_inner_cylinder, sphere_wall (wall at rest)
     const R rho = sqrt(x.x * x.x + x.y * x.y);
     const M off_axis = gt(rho, splat(0));
@@ -111,18 +110,18 @@ struct LaneKernel<ContactLaw<NormalHertz, TangentialMindlinPaper, RollingOff, Br
     const M touch = M(~le(delta, splat(0)));  // the scalar loop's test: delta <= 0 is apart
     V3 f = zero3();
     if (touch != 0) {
-      const R m = splat(1.0) / gather(pt.inv_m.data(), i);
-      const V3 w = gather3(pt.w.data(), i);
-      const V3 vc = (gather3(pt.v.data(), i) - zero3()) + cross(r * w, n);
+      const R m = splat(1.0) / load8(pt.inv_m.data(), ci);
+      const V3 w = load8(pt.w.data(), ci);
+      const V3 vc = (load8(pt.v.data(), ci) - zero3()) + cross(r * w, n);
       const R vn = dot(vc, n);
       const V3 vt = vc - vn * n;
       Vec3* const xi_base = reinterpret_cast<Vec3*>(hist);
       V3 fl, arm, xi_new;
-      law8(n, delta, r, m, vn, vt, gather3(xi_base, i), pw, dt, fl, arm, xi_new);
+      law8(n, delta, r, m, vn, vt, load8(xi_base, ci), pw, dt, fl, arm, xi_new);
       f = select(touch, fl, zero3());
-      scatter3(xi_base, i, xi_new, touch);
-      scatter3(pt.f.data(), i, gather3(pt.f.data(), i) + fl, touch);
-      scatter3(pt.t.data(), i, gather3(pt.t.data(), i) + r * arm, touch);
+      store8(xi_base, ci, xi_new, touch);
+      store8(pt.f.data(), ci, load8(pt.f.data(), ci) + fl, touch);
+      store8(pt.t.data(), ci, load8(pt.t.data(), ci) + r * arm, touch);
     }
     const unsigned apart = unsigned(M(~touch));
     for (unsigned b = apart; b != 0; b &= b - 1) {
@@ -133,7 +132,7 @@ struct LaneKernel<ContactLaw<NormalHertz, TangentialMindlinPaper, RollingOff, Br
       }
     }
     for (unsigned b = touch; b != 0; b &= b - 1) act[ci[__builtin_ctz(b)]] = 1;
-    scatter3(wall_f, _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7), f);
+    store8(wall_f, kIota, f);
     _mm512_storeu_pd(axial, f.z.v);
     const R rad = -(f.x * x.x + f.y * x.y) / rho;
     _mm512_storeu_pd(radial, select(off_axis, rad, zero3().x).v);
@@ -149,10 +148,13 @@ struct LaneKernel<ContactLaw<NormalHertz, TangentialMindlinPaper, RollingOff, Br
                                            const Params& pp, History* hist, Vec3* fpair, Vec3* arm,
                                            std::uint8_t* active, Real dt) {
     using namespace lanes;
-    const __m256i k = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(ks));
-    const __m256i ia = gather_index(list.i.data(), k), ib = gather_index(list.j.data(), k);
-    const V3 d = gather3(pt.x.data(), ib) - gather3(pt.x.data(), ia);
-    eval8(ks, k, ia, ib, d, pt, list, pp, hist, fpair, arm, active, dt);
+    Index ia[kWidth], ib[kWidth];
+    for (int l = 0; l < kWidth; ++l) {
+      ia[l] = list.i[std::size_t(ks[l])];
+      ib[l] = list.j[std::size_t(ks[l])];
+    }
+    const V3 d = load8(pt.x.data(), ib) - load8(pt.x.data(), ia);
+    eval8(ks, ia, ib, d, pt, list, pp, hist, fpair, arm, active, dt);
   }
 
   /// The same for the touching pairs t[q..q+7] of the first sweep, which has their particles
@@ -162,38 +164,35 @@ struct LaneKernel<ContactLaw<NormalHertz, TangentialMindlinPaper, RollingOff, Br
                                            const PairList& list, const Params& pp, History* hist,
                                            Vec3* fpair, Vec3* arm, std::uint8_t* active, Real dt) {
     using namespace lanes;
-    const __m256i k = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(t.k + q));
-    const __m256i ia = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(t.i + q));
-    const __m256i ib = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(t.j + q));
     const V3 d{R{_mm512_loadu_pd(t.dx + q)}, R{_mm512_loadu_pd(t.dy + q)}, R{_mm512_loadu_pd(t.dz + q)}};
-    eval8(t.k + q, k, ia, ib, d, pt, list, pp, hist, fpair, arm, active, dt);
+    eval8(t.k + q, t.i + q, t.j + q, d, pt, list, pp, hist, fpair, arm, active, dt);
   }
 
   template <class Params, class History>
-  [[gnu::always_inline]] static void eval8(const Index* ks, __m256i k, __m256i ia, __m256i ib,
+  [[gnu::always_inline]] static void eval8(const Index* ks, const Index* ia, const Index* ib,
                                            const lanes::V3& d, const Particles& pt,
                                            const PairList& list, const Params& pp, History* hist,
                                            Vec3* fpair, Vec3* arm, std::uint8_t* active, Real dt) {
     static_assert(sizeof(History) == sizeof(Vec3), "the history must be the Mindlin xi alone");
     using namespace lanes;
     // sphere_sphere
-    const R ri = gather(pt.r.data(), ia), rj = gather(pt.r.data(), ib);
+    const R ri = load8(pt.r.data(), ia), rj = load8(pt.r.data(), ib);
     const R dist = sqrt(squared_norm(d));
     const V3 n = select(gt(dist, splat(0)), V3{d.x / dist, d.y / dist, d.z / dist},
                         V3{splat(0), splat(0), splat(1)});
     const R delta = ri + rj - dist;
     const R r_star = ri * rj / (ri + rj);
-    const R m_star = gather(list.m_star.data(), k);
-    const V3 wa = gather3(pt.w.data(), ia), wb = gather3(pt.w.data(), ib);
-    const V3 vc = (gather3(pt.v.data(), ia) - gather3(pt.v.data(), ib)) + cross(ri * wa + rj * wb, n);
+    const R m_star = load8(list.m_star.data(), ks);
+    const V3 wa = load8(pt.w.data(), ia), wb = load8(pt.w.data(), ib);
+    const V3 vc = (load8(pt.v.data(), ia) - load8(pt.v.data(), ib)) + cross(ri * wa + rj * wb, n);
     const R vn = dot(vc, n);
     const V3 vt = vc - vn * n;
     Vec3* const xi_base = reinterpret_cast<Vec3*>(hist);
     V3 f, arm_k, xi_new;
-    law8(n, delta, r_star, m_star, vn, vt, gather3(xi_base, k), pp, dt, f, arm_k, xi_new);
-    scatter3(xi_base, k, xi_new);
-    scatter3(fpair, k, f);
-    scatter3(arm, k, arm_k);
+    law8(n, delta, r_star, m_star, vn, vt, load8(xi_base, ks), pp, dt, f, arm_k, xi_new);
+    store8(xi_base, ks, xi_new);
+    store8(fpair, ks, f);
+    store8(arm, ks, arm_k);
     for (int l = 0; l < kWidth; ++l) active[ks[l]] = 1;
   }
 };

@@ -138,6 +138,51 @@ TEST(Lanes, HertzMindlinSameBitsAsScalarWithoutDashpot) {
 TEST(Lanes, HertzMindlinSameBitsAsScalarWithDashpot) {
   for (std::uint64_t seed = 1; seed <= 20; ++seed) check(0.5, seed);
 }
+// The indexed loads and stores move elements exactly: repeated indices and the last element
+// of an array (the masked fourth double of a Vec3 is never read or written), and a masked
+// store touches only its lanes and leaves the neighbouring elements alone.
+TEST(Lanes, IndexedLoadsAndStoresMoveElementsExactly) {
+  using namespace dem::lanes;
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<Real> u(-1, 1);
+  const int n = 37;
+  std::vector<Vec3> v(n);
+  std::vector<Real> s(n);
+  for (int e = 0; e < n; ++e) {
+    v[e] = Vec3(u(rng), u(rng), u(rng));
+    s[e] = u(rng);
+  }
+  for (int trial = 0; trial < 200; ++trial) {
+    Index id[kWidth];
+    for (int l = 0; l < kWidth; ++l) id[l] = Index(rng() % n);
+    if (trial % 4 == 0) id[trial % kWidth] = n - 1;  // the last element
+    const V3 g = load8(v.data(), id);
+    const R gs = load8(s.data(), id);
+    double x[kWidth], y[kWidth], z[kWidth], w[kWidth];
+    _mm512_storeu_pd(x, g.x.v);
+    _mm512_storeu_pd(y, g.y.v);
+    _mm512_storeu_pd(z, g.z.v);
+    _mm512_storeu_pd(w, gs.v);
+    for (int l = 0; l < kWidth; ++l) {
+      EXPECT_TRUE(same_bits(Vec3(x[l], y[l], z[l]), v[std::size_t(id[l])])) << "lane " << l;
+      EXPECT_TRUE(same_bits(w[l], s[std::size_t(id[l])])) << "lane " << l;
+    }
+    // distinct indices for the stores, with the last element among them
+    std::vector<Index> perm(n);
+    for (int e = 0; e < n; ++e) perm[e] = Index(e);
+    std::shuffle(perm.begin(), perm.end(), rng);
+    std::copy(perm.begin(), perm.begin() + kWidth, id);
+    if (trial % 3 == 0 && std::find(id, id + kWidth, n - 1) == id + kWidth) id[trial % kWidth] = n - 1;
+    const M m = trial % 2 ? M(0xFF) : M(rng() & 0xFF);
+    std::vector<Vec3> out(v), expect(v);
+    const V3 val{{_mm512_set_pd(8, 7, 6, 5, 4, 3, 2, 1)}, {_mm512_set_pd(18, 17, 16, 15, 14, 13, 12, 11)},
+                 {_mm512_set_pd(28, 27, 26, 25, 24, 23, 22, 21)}};
+    store8(out.data(), id, val, m);
+    for (int l = 0; l < kWidth; ++l)
+      if ((m >> l) & 1) expect[std::size_t(id[l])] = Vec3(1 + l, 11 + l, 21 + l);
+    for (int e = 0; e < n; ++e) EXPECT_TRUE(same_bits(out[e], expect[e])) << "element " << e << " mask " << int(m);
+  }
+}
 #else
 TEST(Lanes, NotBuilt) { GTEST_SKIP() << "no AVX-512 in this build: the scalar law runs alone"; }
 #endif
