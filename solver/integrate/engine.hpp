@@ -662,22 +662,38 @@ class Engine final : public EngineBase {
 
   /// Walls one after another (a particle may touch two), all in one parallel region. Each
   /// wall's candidates go in kWallBlocks fixed blocks; the loads are summed per block and the
-  /// blocks in order, so the sums do not depend on the thread count.
+  /// blocks in order, so the sums do not depend on the thread count. A block goes to the
+  /// thread whose kicks hold its first particle (the kicks' static split), so the particle's
+  /// lines stay in that core's cache: the bottom's candidates are the lowest cells, the
+  /// first particles of the cell order, and an even split of them sent half to the other core.
   void wall_pass(System& s, Real dt) {
     WallAcc part[Walls::kCount][kWallBlocks];
+    const std::size_t n = s.p.size();
+    const std::size_t nb = (n + lanes::kWidth - 1) / lanes::kWidth;  // the kicks' batches
 #pragma omp parallel
-    for (int w = 0; w < Walls::kCount; ++w) {
-      const std::size_t nc = cand_[w].size();
-      if (nc == 0) continue;
-      // a multiple of the lane width: every batch of eight in a block is full but the last
-      const std::size_t bs = ((nc + kWallBlocks - 1) / kWallBlocks + lanes::kWidth - 1) /
-                             lanes::kWidth * lanes::kWidth;
-#pragma omp for schedule(static)
-      for (std::size_t b = 0; b < kWallBlocks; ++b) {
-        const std::size_t q0 = std::min(nc, b * bs), q1 = std::min(nc, (b + 1) * bs);
-        part[w][b] = w == Walls::kDie      ? wall_block<Walls::kDie>(s, q0, q1, dt)
-                     : w == Walls::kBottom ? wall_block<Walls::kBottom>(s, q0, q1, dt)
-                                           : wall_block<Walls::kTop>(s, q0, q1, dt);
+    {
+      const std::size_t nt = std::size_t(omp_get_num_threads());
+      const std::size_t t = std::size_t(omp_get_thread_num());
+      // schedule(static): the first nb % nt threads take one batch more
+      const std::size_t per = nb / nt, extra = nb % nt;
+      auto owner = [&](std::size_t i) {
+        const std::size_t b = i / lanes::kWidth, cut = extra * (per + 1);
+        return b < cut ? b / (per + 1) : extra + (b - cut) / std::max<std::size_t>(per, 1);
+      };
+      for (int w = 0; w < Walls::kCount; ++w) {
+        const std::size_t nc = cand_[w].size();
+        if (nc == 0) continue;
+        // a multiple of the lane width: every batch of eight in a block is full but the last
+        const std::size_t bs = ((nc + kWallBlocks - 1) / kWallBlocks + lanes::kWidth - 1) /
+                               lanes::kWidth * lanes::kWidth;
+        for (std::size_t b = 0; b < kWallBlocks; ++b) {
+          const std::size_t q0 = std::min(nc, b * bs), q1 = std::min(nc, (b + 1) * bs);
+          if (std::min(nt - 1, owner(std::size_t(cand_[w][std::min(q0, nc - 1)]))) != t) continue;
+          part[w][b] = w == Walls::kDie      ? wall_block<Walls::kDie>(s, q0, q1, dt)
+                       : w == Walls::kBottom ? wall_block<Walls::kBottom>(s, q0, q1, dt)
+                                             : wall_block<Walls::kTop>(s, q0, q1, dt);
+        }
+#pragma omp barrier
       }
     }
     WallLoads loads;
