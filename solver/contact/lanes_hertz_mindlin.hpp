@@ -158,7 +158,7 @@ struct LaneKernel<ContactLaw<NormalHertz, TangentialMindlinPaper, RollingOff, Br
   }
 
   /// The same for the touching pairs t[q..q+7] of the first sweep, which has their particles
-  /// and d = x_j - x_i already (the same bits as gathered here).
+  /// and d = x_j - x_i already (the same bits as loaded here).
   template <class Params, class History>
   [[gnu::always_inline]] static void eval8(const lanes::Touching& t, std::size_t q, const Particles& pt,
                                            const PairList& list, const Params& pp, History* hist,
