@@ -8,7 +8,7 @@ export DEBIAN_FRONTEND=noninteractive
 packages=(
   build-essential cmake g++ pkg-config
   libeigen3-dev libhdf5-dev libyaml-cpp-dev libcli11-dev libfmt-dev nlohmann-json3-dev libgtest-dev
-  libssl-dev
+  libssl-dev libhwy-dev
   snakemake python3-matplotlib python3-pandas python3-h5py python3-numpy python3-pytest
   hdf5-tools
   paraview python3-paraview

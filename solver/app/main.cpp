@@ -14,14 +14,30 @@
 #include "revision.hpp"
 #include "scene/schema.hpp"
 #include "core/interrupt.hpp"
+#include "simd/dispatch.hpp"
 #include "stages/simulation.hpp"
+
+namespace {
+/// The SIMD target a run takes (DEM_SIMD honoured) and those this CPU runs.
+std::string simd_line() {
+  std::string have;
+  for (dem::simd::Target t : dem::simd::supported()) have += std::string(have.empty() ? "" : ", ") + dem::simd::name(t);
+  std::string run;
+  try {
+    run = dem::simd::name(dem::simd::active());
+  } catch (const std::exception& e) {
+    run = std::string("none: ") + e.what();
+  }
+  return "SIMD target " + run + " (this CPU runs " + have + ")";
+}
+}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"dem: a DEM solver for die compaction and unconfined compression of wet iron-ore "
                "compacts (He et al. 2015).\nExit codes: 0 ok, 1 usage or I/O error, 2 invalid "
                "scene, 3 numerical instability, 4 checkpoint refused (another scene or solver build, or damaged),\n"
                "130 / 143 stopped by SIGINT / SIGTERM (checkpoint written where the run has one: --resume goes on)."};
-  app.set_version_flag("--version", std::string(DEM_VERSION) + " (" + DEM_GIT_REVISION + ")");
+  app.set_version_flag("--version", std::string(DEM_VERSION) + " (" + DEM_GIT_REVISION + ")\n" + simd_line());
   app.require_subcommand(1);
 
   std::string scene_path, out_path;
@@ -34,6 +50,10 @@ int main(int argc, char** argv) {
   run->add_option("-t,--threads", threads, "OpenMP threads")->check(CLI::Range(1, 256));
   run->add_flag("-q,--quiet", quiet, "No progress line (the summary line stays)");
   run->add_option("--seed", seed, "Override the scene's seed")->check(CLI::Range(0LL, 4294967295LL));
+  std::string simd_target;
+  run->add_option("--simd", simd_target,
+                  "SIMD target of the lane kernels: auto (the widest this CPU runs; default, or "
+                  "DEM_SIMD), avx512, avx2, sse4 or scalar; every target gives the same bits");
   std::string ckpt_path;
   bool resume = false;
   run->add_option("--checkpoint", ckpt_path,
@@ -68,6 +88,8 @@ int main(int argc, char** argv) {
       std::cout << dem::schema_markdown();
       return 0;
     }
+    dem::simd::active();  // a DEM_SIMD this CPU cannot run is refused before any work
+    if (!simd_target.empty()) dem::simd::force(simd_target);
     dem::Scene scene = dem::load_scene(scene_path);
     if (seed >= 0) scene.seed = static_cast<std::uint64_t>(seed);
     if (app.got_subcommand("check")) {

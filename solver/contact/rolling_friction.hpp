@@ -11,7 +11,6 @@
 //    k_n = 2 E* a, |M| capped at mu_r R* |F_n|; +M on i, -M on j.
 #include <cmath>
 
-#include "contact/lanes.hpp"
 #include "contact/normal_hertz.hpp"
 #include "contact/tangential_mindlin_deresiewicz.hpp"
 
@@ -51,23 +50,6 @@ struct RollingConstantTorque {
     return n > cap ? Vec3(m * (cap / n)) : m;
   }
 
-#if DEM_HAVE_LANES
-  /// t += limit(m, w, inv_I, dt) for the eight particles m[0..7] (the same bits: a kept moment
-  /// is multiplied by exactly 1).
-  [[gnu::always_inline]] static void add_limited8(const Vec3* m, const Vec3* w, const Real* inv_I, Vec3* t,
-                                                  Real dt) {
-    using namespace lanes;
-    const R cap = sqrt(squared_norm(load_rows8(w))) / (R{_mm512_loadu_pd(inv_I)} * splat(dt));
-    const R n = sqrt(squared_norm(load_rows8(m)));
-    const Rows3 s = spread_rows8(select(gt(n, cap), cap / n, splat(1.0)));
-    const double* mm = m->data();
-    double* tt = t->data();
-    for (int r = 0; r < 3; ++r) {
-      const R tr{_mm512_loadu_pd(tt + 8 * r)};
-      _mm512_storeu_pd(tt + 8 * r, (tr + R{_mm512_loadu_pd(mm + 8 * r)} * s.r[r]).v);
-    }
-  }
-#endif
 };
 
 struct RollingEpsd {

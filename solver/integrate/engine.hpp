@@ -245,28 +245,51 @@ class Engine final : public EngineBase {
     if (bonds_) bonds_->state(a);
   }
 
-  /// Velocity Verlet: half kick and drift, forces, half kick; eight particles at a time
-  /// (integrate/kick.hpp), the same bits as one by one.
+  /// The particles of thread t of nt: its share of the batches of kBatch particles as
+  /// schedule(static) would split them (the first nb % nt threads take one batch more). The
+  /// kicks, the rolling cap and the walls' owners (wall_pass) use this split.
+  static std::pair<std::size_t, std::size_t> thread_particles(std::size_t n, std::size_t nt, std::size_t t) {
+    const std::size_t nb = (n + kBatch - 1) / kBatch, per = nb / nt, extra = nb % nt;
+    const std::size_t b0 = t * per + std::min(t, extra), b1 = b0 + per + (t < extra ? 1 : 0);
+    return {std::min(n, b0 * kBatch), std::min(n, b1 * kBatch)};
+  }
+
+  static simd::ParticleArrays arrays(Particles& p) {
+    auto d = [](std::vector<Vec3>& a) { return reinterpret_cast<double*>(a.data()); };
+    return {d(p.x), d(p.v), d(p.w), d(p.f), d(p.t), p.r.data(), p.inv_m.data(), p.inv_I.data()};
+  }
+
+  /// Velocity Verlet: half kick and drift, forces, half kick; in lanes where the target has
+  /// them (simd::kick_first), the same bits as one by one (integrate/kick.hpp).
   template <bool kDamp, bool kRot>
   void step_impl(System& s, Real dt) {
     Particles& p = s.p;
     const std::size_t n = p.size();
-    constexpr std::size_t kW = lanes::kWidth;
-    const std::size_t nb = (n + kW - 1) / kW;
     const Real h = 0.5 * dt;
     const Real alpha = s.local_damping;
+    const bool lanes = simd::lanes();
+    simd::ParticleArrays pa = arrays(p);
     double t0 = omp_get_wtime();
-#pragma omp parallel for schedule(static)
-    for (std::size_t b = 0; b < nb; ++b)
-      kick::first<kDamp, kRot>(p, b * kW, std::min(n, (b + 1) * kW), h, dt, alpha);
+#pragma omp parallel
+    {
+      const auto [i0, i1] = thread_particles(n, std::size_t(omp_get_num_threads()), std::size_t(omp_get_thread_num()));
+      if (lanes)
+        simd::kick_first(pa, i0, i1, h, dt, alpha, kDamp, kRot);
+      else
+        kick::first<kDamp, kRot>(p, i0, i1, h, dt, alpha);
+    }
     s.walls.top_z += s.walls.top_vz * dt;
     times_.integrate += omp_get_wtime() - t0;
     forces(s, dt);
+    pa = arrays(p);  // a list build re-sorts the particles into new arrays
     t0 = omp_get_wtime();
     int bad = 0;
-#pragma omp parallel for schedule(static) reduction(| : bad)
-    for (std::size_t b = 0; b < nb; ++b)
-      bad |= int(kick::second<kDamp, kRot>(p, b * kW, std::min(n, (b + 1) * kW), h, dt, alpha));
+#pragma omp parallel reduction(| : bad)
+    {
+      const auto [i0, i1] = thread_particles(n, std::size_t(omp_get_num_threads()), std::size_t(omp_get_thread_num()));
+      bad |= int(lanes ? simd::kick_second(pa, i0, i1, h, dt, alpha, kDamp, kRot)
+                       : kick::second<kDamp, kRot>(p, i0, i1, h, dt, alpha));
+    }
     s.time += dt;
     ++s.step;
     times_.integrate += omp_get_wtime() - t0;
@@ -330,7 +353,7 @@ class Engine final : public EngineBase {
     const std::size_t np = list_.size();
     hist_.assign(np, History{});
     active_.assign(np, 0);
-    fpair_.assign(np, Vec3::Zero());  // a pair out of contact has a zero force (lanes::sweep8)
+    fpair_.assign(np, Vec3::Zero());  // a pair out of contact has a zero force (simd::sweep)
     if constexpr (Law::kTorque) arm_.assign(np, Vec3::Zero());
     if constexpr (Law::kMoments) {
       mi_.assign(np, Vec3::Zero());
@@ -427,6 +450,11 @@ class Engine final : public EngineBase {
       if (touching_.size() < nthreads) touching_.resize(nthreads);
       if (deferred_.size() < nthreads) deferred_.resize(nthreads);
       if constexpr (Law::kMoments) roll_.resize(p.size());
+      const bool lanes = LaneKernel<Law>::kAvailable && simd::lanes();
+      const simd::ParticleArrays pa = arrays(s.p);
+      const simd::PairArrays pl{list_.i.data(), list_.j.data(), list_.rsum.data(), list_.m_star.data()};
+      const simd::PairState ps{reinterpret_cast<double*>(hist_.data()), reinterpret_cast<double*>(fpair_.data()),
+                               reinterpret_cast<double*>(arm_.data()), active_.data()};
 #pragma omp parallel
       {
         const std::size_t nt = std::size_t(omp_get_num_threads());
@@ -435,7 +463,7 @@ class Engine final : public EngineBase {
         const std::size_t plo = t == 0 ? 0 : row_split(np * t / nt);
         const std::size_t phi = t + 1 == nt ? p.size() : row_split(np * (t + 1) / nt);
         const std::size_t lo = list_.first_start[plo], hi = list_.first_start[phi];
-        const lanes::Touching tb = touching_[t].fit(hi - lo);
+        const simd::Touching tb = touching_[t].fit(hi - lo);
         Index* const touch = tb.k;  // a local cursor: no shared line written per pair
         std::vector<Index>& later = deferred_[t];
         later.clear();
@@ -456,41 +484,24 @@ class Engine final : public EngineBase {
         };
         for (std::size_t k = lo; k < hi;) {
           const std::size_t end = std::min(hi, k + kChunk);
-#if DEM_HAVE_LANES
-          if constexpr (LaneKernel<Law>::kAvailable) {  // eight consecutive pairs at a time
+          if constexpr (LaneKernel<Law>::kAvailable) {  // the target's width at a time
             static_assert(Law::kTorque && !Law::kMoments, "a lane law has a lever arm and no moments");
-            for (; k + lanes::kWidth <= end; k += lanes::kWidth) {
-              unsigned reset = lanes::sweep8(k, p.x.data(), list_.i.data(), list_.j.data(),
-                                             list_.rsum.data(), fpair_.data(), arm_.data(),
-                                             active_.data(), tb, n_touch);
-              for (; reset != 0; reset &= reset - 1) {
-                const std::size_t kk = k + std::size_t(__builtin_ctz(reset));
-                hist_[kk] = History{};
-                active_[kk] = 0;
-              }
+            static_assert(sizeof(History) == sizeof(Vec3), "the history must be the Mindlin xi alone");
+            if (lanes) {
+              n_touch = simd::sweep(k, end, pa.x, pl, ps, tb, n_touch);
+              k = end;
             }
           }
-#endif
           for (; k < end; ++k) {
-            if (touching(p, k)) {
-              if constexpr (LaneKernel<Law>::kAvailable) {  // what sweep8 keeps of the pair
-                const Index a = list_.i[k], b = list_.j[k];
-                tb.i[n_touch] = a;
-                tb.j[n_touch] = b;
-                tb.dx[n_touch] = p.x[b].x() - p.x[a].x();
-                tb.dy[n_touch] = p.x[b].y() - p.x[a].y();
-                tb.dz[n_touch] = p.x[b].z() - p.x[a].z();
-              }
+            if (touching(p, k))
               touch[n_touch++] = Index(k);
-            } else {
+            else
               apart_pair(p, k);
-            }
           }
           std::size_t q = 0;
-          if constexpr (LaneKernel<Law>::kAvailable) {  // eight at a time; the rest waits
-            for (; q + lanes::kWidth <= n_touch; q += lanes::kWidth)
-              LaneKernel<Law>::eval8(tb, q, p, list_, pp_, hist_.data(), fpair_.data(),
-                                     arm_.data(), active_.data(), dt);
+          if (lanes) {  // full batches; the rest waits for the next chunk
+            if constexpr (LaneKernel<Law>::kAvailable)
+              q = simd::hertz_mindlin_pairs(tb, 0, n_touch, pa, pl, LaneKernel<Law>::params(pp_), ps, dt);
             if (k == hi)
               for (; q < n_touch; ++q) contact_pair(p, std::size_t(touch[q]), dt);
           } else {
@@ -500,7 +511,7 @@ class Engine final : public EngineBase {
           const std::size_t done = q < n_touch ? std::size_t(touch[q]) : k;
           if (q > 0 && q < n_touch) {
             std::copy(tb.k + q, tb.k + n_touch, tb.k);
-            if constexpr (LaneKernel<Law>::kAvailable) {
+            if (lanes) {
               std::copy(tb.i + q, tb.i + n_touch, tb.i);
               std::copy(tb.j + q, tb.j + n_touch, tb.j);
               std::copy(tb.dx + q, tb.dx + n_touch, tb.dx);
@@ -636,20 +647,17 @@ class Engine final : public EngineBase {
   void apply_moments(System& s, Real dt) {
     Particles& p = s.p;
     const std::size_t n = p.size();
-    constexpr std::size_t kW = lanes::kWidth;
-    const std::size_t nb = (n + kW - 1) / kW;
-#pragma omp parallel for schedule(static)
-    for (std::size_t b = 0; b < nb; ++b) {
-      const std::size_t i0 = b * kW, i1 = std::min(n, i0 + kW);
-#if DEM_HAVE_LANES
-      if constexpr (Law::Rolling::kParticleCap) {
-        if (i1 - i0 == kW) {  // eight at a time, the same bits
-          Law::Rolling::add_limited8(&roll_[i0], &p.w[i0], &p.inv_I[i0], &p.t[i0], dt);
-          continue;
-        }
+    const bool lanes = Law::Rolling::kParticleCap && simd::lanes();
+#pragma omp parallel
+    {
+      const auto [i0, i1] = thread_particles(n, std::size_t(omp_get_num_threads()), std::size_t(omp_get_thread_num()));
+      if (lanes) {  // the same bits
+        simd::add_capped_moments(reinterpret_cast<const double*>(roll_.data()),
+                                 reinterpret_cast<const double*>(p.w.data()), p.inv_I.data(),
+                                 reinterpret_cast<double*>(p.t.data()), i0, i1, dt);
+      } else {
+        for (std::size_t i = i0; i < i1; ++i) p.t[i] += Law::limit_moments(roll_[i], p.w[i], p.inv_I[i], dt);
       }
-#endif
-      for (std::size_t i = i0; i < i1; ++i) p.t[i] += Law::limit_moments(roll_[i], p.w[i], p.inv_I[i], dt);
     }
   }
 
@@ -659,6 +667,8 @@ class Engine final : public EngineBase {
     long n = 0;
   };
   static constexpr std::size_t kWallBlocks = 64;
+  /// Particles per batch of the kicks' static split between threads.
+  static constexpr std::size_t kBatch = 8;
 
   /// Walls one after another (a particle may touch two), all in one parallel region. Each
   /// wall's candidates go in kWallBlocks fixed blocks; the loads are summed per block and the
@@ -669,7 +679,7 @@ class Engine final : public EngineBase {
   void wall_pass(System& s, Real dt) {
     WallAcc part[Walls::kCount][kWallBlocks];
     const std::size_t n = s.p.size();
-    const std::size_t nb = (n + lanes::kWidth - 1) / lanes::kWidth;  // the kicks' batches
+    const std::size_t nb = (n + kBatch - 1) / kBatch;  // the kicks' batches
 #pragma omp parallel
     {
       const std::size_t nt = std::size_t(omp_get_num_threads());
@@ -677,15 +687,15 @@ class Engine final : public EngineBase {
       // schedule(static): the first nb % nt threads take one batch more
       const std::size_t per = nb / nt, extra = nb % nt;
       auto owner = [&](std::size_t i) {
-        const std::size_t b = i / lanes::kWidth, cut = extra * (per + 1);
+        const std::size_t b = i / kBatch, cut = extra * (per + 1);
         return b < cut ? b / (per + 1) : extra + (b - cut) / std::max<std::size_t>(per, 1);
       };
       for (int w = 0; w < Walls::kCount; ++w) {
         const std::size_t nc = cand_[w].size();
         if (nc == 0) continue;
-        // a multiple of the lane width: every batch of eight in a block is full but the last
-        const std::size_t bs = ((nc + kWallBlocks - 1) / kWallBlocks + lanes::kWidth - 1) /
-                               lanes::kWidth * lanes::kWidth;
+        // a multiple of the widest lane count: every batch in a block is full but the last
+        const std::size_t bs = ((nc + kWallBlocks - 1) / kWallBlocks + simd::kMaxWidth - 1) /
+                               simd::kMaxWidth * simd::kMaxWidth;
         for (std::size_t b = 0; b < kWallBlocks; ++b) {
           const std::size_t q0 = std::min(nc, b * bs), q1 = std::min(nc, (b + 1) * bs);
           if (std::min(nt - 1, owner(std::size_t(cand_[w][std::min(q0, nc - 1)]))) != t) continue;
@@ -730,23 +740,17 @@ class Engine final : public EngineBase {
     std::vector<std::uint8_t>& act = wall_active_[W];
     WallAcc acc;
     std::size_t q = q0;
-#if DEM_HAVE_LANES
-    if constexpr (W == Walls::kDie && LaneKernel<Law>::kAvailable) {  // eight at a time
-      for (; q + lanes::kWidth <= q1; q += lanes::kWidth) {
-        double axial[lanes::kWidth], radial[lanes::kWidth];
-        const unsigned touch =
-            LaneKernel<Law>::die8(&cand_[W][q], wl.die_radius, p, pw_, hist.data(), act.data(),
-                                  &wall_f_[W][q], axial, radial, dt);
-        for (int l = 0; l < lanes::kWidth; ++l) {  // the loads in the scalar loop's order
-          const std::uint8_t t = (touch >> l) & 1u;
-          wall_touch_[W][q + std::size_t(l)] = t;
-          acc.n += t;
-          acc.axial += axial[l];
-          acc.radial += radial[l];
-        }
+    if constexpr (W == Walls::kDie && LaneKernel<Law>::kAvailable) {  // the target's width at a time
+      if (simd::lanes()) {
+        simd::WallLoadSums sums;
+        q = simd::hertz_mindlin_die(cand_[W].data(), q, q1, wl.die_radius, arrays(p), LaneKernel<Law>::params(pw_),
+                                    reinterpret_cast<double*>(hist.data()), act.data(),
+                                    reinterpret_cast<double*>(wall_f_[W].data()), wall_touch_[W].data(), sums, dt);
+        acc.axial = sums.axial;
+        acc.radial = sums.radial;
+        acc.n = sums.n;
       }
     }
-#endif
     for (; q < q1; ++q) {
       const Index i = cand_[W][q];
       if constexpr (!Law::kReachesBeyondContact) {
@@ -829,11 +833,11 @@ class Engine final : public EngineBase {
   std::vector<Real> wall_fn_[Walls::kCount], wall_ft_[Walls::kCount], wall_ov_[Walls::kCount],
       wall_e_[Walls::kCount];
   std::unique_ptr<BondSet> bonds_;  // only in runs with bonds
-  struct TouchBuf {  // the arrays of a lanes::Touching, kWidth slots of slack
+  struct TouchBuf {  // the arrays of a simd::Touching, kMaxWidth slots of slack
     std::vector<Index> k, i, j;
     std::vector<Real> dx, dy, dz;
-    lanes::Touching fit(std::size_t n) {
-      n += lanes::kWidth;
+    simd::Touching fit(std::size_t n) {
+      n += simd::kMaxWidth;
       if (k.size() < n) {
         k.resize(n);
         if constexpr (LaneKernel<Law>::kAvailable) {

@@ -928,6 +928,7 @@ RunRecord Simulation::run() {
                    {"solver_version", DEM_VERSION},
                    {"compiler", DEM_COMPILER},
                    {"compile_flags", DEM_FLAGS},
+                   {"simd_target", simd::name(simd::active())},
                    {"contact_law", engine_->law_name()},
                    {"command_line", opt_.command_line},
                    {"started", started_},

@@ -7,3 +7,10 @@ target_compile_definitions(dem_tests PRIVATE DEM_SOURCE_DIR="${CMAKE_SOURCE_DIR}
                                              DEM_BINARY="$<TARGET_FILE:dem>")
 add_dependencies(dem_tests dem)
 gtest_discover_tests(dem_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+# The engine-level tests once more on the scalar path (DEM_SIMD=scalar: no lane kernel), so a
+# machine whose widest target runs them above still catches a break of the scalar loops. The
+# lane kernels themselves are checked against the scalar law on every target the machine has
+# (Lanes.*, Kick.*).
+gtest_discover_tests(dem_tests TEST_PREFIX "scalar_path."
+  TEST_FILTER "Bond*:Capillary*:ChungOoi*:EnergyClosedBox*:Hard*:Rolling*:ThorntonNing*"
+  DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 ENVIRONMENT DEM_SIMD=scalar)

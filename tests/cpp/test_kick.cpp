@@ -1,7 +1,8 @@
-// The velocity-Verlet kicks eight particles at a time (integrate/kick.hpp) against the one-by-one
-// form: the same bits for position, velocity and angular velocity, with and without local
-// damping and rotation, on values that take every branch of the damping sign (v > 0, v < 0,
-// v = 0, -0) and both signs of the force; and the instability flag raised by any one lane.
+// The velocity-Verlet kicks in lanes (simd::kick_first, simd::kick_second) on every SIMD
+// target this CPU runs, against the one-by-one form (integrate/kick.hpp): the same bits for
+// position, velocity and angular velocity, with and without local damping and rotation, on
+// values that take every branch of the damping sign (v > 0, v < 0, v = 0, -0) and both signs
+// of the force; and the instability flag raised by any one lane.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -13,8 +14,26 @@
 
 #include "contact/rolling_friction.hpp"
 #include "integrate/kick.hpp"
+#include "simd/dispatch.hpp"
 
 namespace {
+
+/// Runs body once with each lane target this CPU has forced, then restores the default.
+template <class F>
+void for_each_lane_target(F body) {
+  for (dem::simd::Target t : dem::simd::supported()) {
+    if (t == dem::simd::Target::kScalar) continue;
+    dem::simd::force(t);
+    SCOPED_TRACE(dem::simd::name(t));
+    body();
+  }
+  dem::simd::force("auto");
+}
+
+dem::simd::ParticleArrays arrays(dem::Particles& p) {
+  auto d = [](std::vector<dem::Vec3>& a) { return reinterpret_cast<double*>(a.data()); };
+  return {d(p.x), d(p.v), d(p.w), d(p.f), d(p.t), p.r.data(), p.inv_m.data(), p.inv_I.data()};
+}
 
 using dem::Particles;
 using dem::Real;
@@ -49,32 +68,32 @@ bool same_bits(const Particles& a, const Particles& b) {
 
 template <bool kDamp, bool kRot>
 void check_same_bits() {
-  std::mt19937_64 rng(17);
-  const std::size_t n = 8 * 40 + 5;  // full batches and a short last one
-  const Particles start = make(rng, n);
-  Particles lanes = start;
-  Particles scalar = start;
-  const Real dt = 1.0349e-8, h = 0.5 * dt, alpha = 0.7;
-  for (int step = 0; step < 3; ++step) {
-    for (std::size_t b = 0; b < n; b += 8) {
-      dem::kick::first<kDamp, kRot, true>(lanes, b, std::min(n, b + 8), h, dt, alpha);
-      dem::kick::first<kDamp, kRot, false>(scalar, b, std::min(n, b + 8), h, dt, alpha);
+  for_each_lane_target([] {
+    std::mt19937_64 rng(17);
+    const std::size_t n = 8 * 40 + 5;  // full batches and a short last one
+    const Particles start = make(rng, n);
+    Particles lanes = start;
+    Particles scalar = start;
+    const Real dt = 1.0349e-8, h = 0.5 * dt, alpha = 0.7;
+    for (int step = 0; step < 3; ++step) {
+      // ranges that start and end off a batch boundary, as a thread's share may
+      for (std::size_t b : {std::size_t(0), std::size_t(13), std::size_t(171)}) {
+        const std::size_t e = b == 0 ? 13 : (b == 13 ? 171 : n);
+        dem::simd::kick_first(arrays(lanes), b, e, h, dt, alpha, kDamp, kRot);
+      }
+      dem::kick::first<kDamp, kRot>(scalar, 0, n, h, dt, alpha);
+      ASSERT_TRUE(same_bits(lanes, scalar)) << "after the first kick of step " << step;
+      ASSERT_FALSE(dem::simd::kick_second(arrays(lanes), 0, n, h, dt, alpha, kDamp, kRot));
+      ASSERT_FALSE((dem::kick::second<kDamp, kRot>(scalar, 0, n, h, dt, alpha)));
+      ASSERT_TRUE(same_bits(lanes, scalar)) << "after the second kick of step " << step;
     }
-    ASSERT_TRUE(same_bits(lanes, scalar)) << "after the first kick of step " << step;
-    for (std::size_t b = 0; b < n; b += 8) {
-      const bool bl = dem::kick::second<kDamp, kRot, true>(lanes, b, std::min(n, b + 8), h, dt, alpha);
-      const bool bs = dem::kick::second<kDamp, kRot, false>(scalar, b, std::min(n, b + 8), h, dt, alpha);
-      ASSERT_FALSE(bl);
-      ASSERT_FALSE(bs);
-    }
-    ASSERT_TRUE(same_bits(lanes, scalar)) << "after the second kick of step " << step;
-  }
-  // the kicks moved something: a test of nothing would pass too
-  int moved = 0;
-  for (std::size_t i = 0; i < n; ++i) moved += lanes.x[i] != start.x[i] && lanes.v[i] != start.v[i];
-  EXPECT_GT(moved, int(n) / 2);
-  const bool w_same = std::memcmp(lanes.w.data(), start.w.data(), n * sizeof(dem::Vec3)) == 0;
-  EXPECT_EQ(w_same, !kRot) << "w changes exactly when rotation is integrated";
+    // the kicks moved something: a test of nothing would pass too
+    int moved = 0;
+    for (std::size_t i = 0; i < n; ++i) moved += lanes.x[i] != start.x[i] && lanes.v[i] != start.v[i];
+    EXPECT_GT(moved, int(n) / 2);
+    const bool w_same = std::memcmp(lanes.w.data(), start.w.data(), n * sizeof(dem::Vec3)) == 0;
+    EXPECT_EQ(w_same, !kRot) << "w changes exactly when rotation is integrated";
+  });
 }
 
 TEST(Kick, LanesSameBitsAsScalarUndamped) { check_same_bits<false, true>(); }
@@ -83,23 +102,25 @@ TEST(Kick, LanesSameBitsAsScalarWithoutRotation) { check_same_bits<false, false>
 TEST(Kick, LanesSameBitsAsScalarDampedWithoutRotation) { check_same_bits<true, false>(); }
 
 TEST(Kick, EveryLaneRaisesTheInstabilityFlag) {
-  const Real dt = 1.0349e-8, h = 0.5 * dt;
-  for (int lane = 0; lane < 8; ++lane)
-    for (int kind = 0; kind < 4; ++kind) {
-      std::mt19937_64 rng(3);
-      Particles p = make(rng, 8);
-      const int k = kind % 3;
-      // 0.2 r per step is the limit: a velocity of 0.25 r / dt along one axis, or NaN
-      p.v[lane][k] = kind == 3 ? std::numeric_limits<Real>::quiet_NaN() : 0.25 * p.r[lane] / dt;
-      Particles q = p;
-      EXPECT_TRUE((dem::kick::second<false, true, true>(p, 0, 8, h, dt, 0.0))) << "lane " << lane;
-      EXPECT_TRUE((dem::kick::second<false, true, false>(q, 0, 8, h, dt, 0.0))) << "lane " << lane;
-    }
-  // just inside the limit: not raised
-  std::mt19937_64 rng(3);
-  Particles p = make(rng, 8);
-  p.v[5] = dem::Vec3(0.19 * p.r[5] / dt, 0, 0);
-  EXPECT_FALSE((dem::kick::second<false, true, true>(p, 0, 8, h, dt, 0.0)));
+  for_each_lane_target([] {
+    const Real dt = 1.0349e-8, h = 0.5 * dt;
+    for (int lane = 0; lane < 8; ++lane)
+      for (int kind = 0; kind < 4; ++kind) {
+        std::mt19937_64 rng(3);
+        Particles p = make(rng, 8);
+        const int k = kind % 3;
+        // 0.2 r per step is the limit: a velocity of 0.25 r / dt along one axis, or NaN
+        p.v[lane][k] = kind == 3 ? std::numeric_limits<Real>::quiet_NaN() : 0.25 * p.r[lane] / dt;
+        Particles q = p;
+        EXPECT_TRUE(dem::simd::kick_second(arrays(p), 0, 8, h, dt, 0.0, false, true)) << "lane " << lane;
+        EXPECT_TRUE((dem::kick::second<false, true>(q, 0, 8, h, dt, 0.0))) << "lane " << lane;
+      }
+    // just inside the limit: not raised
+    std::mt19937_64 rng(3);
+    Particles p = make(rng, 8);
+    p.v[5] = dem::Vec3(0.19 * p.r[5] / dt, 0, 0);
+    EXPECT_FALSE(dem::simd::kick_second(arrays(p), 0, 8, h, dt, 0.0, false, true));
+  });
 }
 
 }  // namespace
@@ -135,20 +156,21 @@ TEST(Kick, CappedRollingMomentsInLanesSameBitsAsScalar) {
   Particles scalar = p;
   for (std::size_t i = 0; i < n; ++i)
     scalar.t[i] += Rolling::limit(roll[i], scalar.w[i], scalar.inv_I[i], dt);
-#if DEM_HAVE_LANES
-  for (std::size_t i = 0; i < n; i += 8) Rolling::add_limited8(&roll[i], &p.w[i], &p.inv_I[i], &p.t[i], dt);
-  EXPECT_EQ(std::memcmp(p.t.data(), scalar.t.data(), n * sizeof(dem::Vec3)), 0);
-  // what was added: the moment itself below the cap, cut to the cap above it
-  for (std::size_t i = 0; i < n; ++i) {
-    const Real added = (p.t[i] - before.t[i]).norm();
-    const Real cap = std::sqrt(p.w[i].squaredNorm()) / (p.inv_I[i] * dt);
-    const Real expect = std::min(roll[i].norm(), cap);
-    EXPECT_NEAR(added, expect, 1e-9 * std::max(expect, 1e-30) + 1e-6 * std::abs(before.t[i].norm()))
-        << "particle " << i;
-  }
-#else
-  GTEST_SKIP() << "built without AVX-512: no lane form";
-#endif
+  for_each_lane_target([&] {
+    Particles lanes = before;
+    const double* m = reinterpret_cast<const double*>(roll.data());
+    dem::simd::add_capped_moments(m, arrays(lanes).w, lanes.inv_I.data(), arrays(lanes).t, 0, 37, dt);
+    dem::simd::add_capped_moments(m, arrays(lanes).w, lanes.inv_I.data(), arrays(lanes).t, 37, n, dt);
+    EXPECT_EQ(std::memcmp(lanes.t.data(), scalar.t.data(), n * sizeof(dem::Vec3)), 0);
+    // what was added: the moment itself below the cap, cut to the cap above it
+    for (std::size_t i = 0; i < n; ++i) {
+      const Real added = (lanes.t[i] - before.t[i]).norm();
+      const Real cap = std::sqrt(lanes.w[i].squaredNorm()) / (lanes.inv_I[i] * dt);
+      const Real expect = std::min(roll[i].norm(), cap);
+      EXPECT_NEAR(added, expect, 1e-9 * std::max(expect, 1e-30) + 1e-6 * std::abs(before.t[i].norm()))
+          << "particle " << i;
+    }
+  });
 }
 
 }  // namespace

@@ -1,10 +1,12 @@
-// The lane form of Hertz + Mindlin (contact/lanes_hertz_mindlin.hpp) against the scalar law:
+// The lane form of Hertz + Mindlin (simd/kernels.cpp), on every SIMD target this CPU runs,
+// against the scalar law:
 // the same bits for every output (history xi, pair force, lever arm, contact flag) on random
 // touching pairs that cover every branch — fresh contacts (xi = 0, no sliding velocity:
 // |xi| = 0), sticking, gross sliding (u >= 1), a dashpot that cancels the normal force
 // (F_n = 0: no tangential force), histories along n (dropped), histories nearly along n
 // (the root branch of rotate_into_plane), coincident centres (n = +z) — with and without a
-// dashpot. Batches take eight pairs in scattered, non-sorted list positions.
+// dashpot. Batches take pairs in scattered, non-sorted list positions. Then the whole engine
+// (pair pass, die, kicks) on each target against the scalar loops alone.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -13,8 +15,26 @@
 #include <vector>
 
 #include "contact/lanes_hertz_mindlin.hpp"
+#include "core/particles.hpp"
+#include "geometry/contact_geometry.hpp"
+#include "neighbors/verlet_list.hpp"
+#include "simd/dispatch.hpp"
 
 namespace {
+
+/// Runs body once with each lane target this CPU has forced, then restores the default.
+template <class F>
+void for_each_lane_target(F body) {
+  for (dem::simd::Target t : dem::simd::supported()) {
+    if (t == dem::simd::Target::kScalar) continue;
+    dem::simd::force(t);
+    SCOPED_TRACE(dem::simd::name(t));
+    const std::size_t w = t == dem::simd::Target::kAvx512 ? 8 : (t == dem::simd::Target::kAvx2 ? 4 : 2);
+    EXPECT_EQ(dem::simd::width(), w) << "the kernels run the forced target";
+    body();
+  }
+  dem::simd::force("auto");
+}
 
 using dem::Index;
 using dem::Real;
@@ -101,13 +121,31 @@ void check(Real restitution, std::uint64_t seed) {
     f_scalar[k] = pf.f;
     arm_scalar[k] = pf.arm;
   }
-  // lanes, eight at a time in shuffled order
+  // lanes, in shuffled order: the touching list as the first sweep leaves it
+  std::vector<Index> tk(order.begin(), order.end()), ti(kPairs + 8), tj(kPairs + 8);
+  std::vector<Real> dx(kPairs + 8), dy(kPairs + 8), dz(kPairs + 8);
+  tk.resize(kPairs + 8);
+  for (int q = 0; q < kPairs; ++q) {
+    const Index k = order[q], a = s.list.i[k], b = s.list.j[k];
+    ti[q] = a;
+    tj[q] = b;
+    dx[q] = s.p.x[b].x() - s.p.x[a].x();
+    dy[q] = s.p.x[b].y() - s.p.x[a].y();
+    dz[q] = s.p.x[b].z() - s.p.x[a].z();
+  }
+  const dem::simd::Touching touching{tk.data(), ti.data(), tj.data(), dx.data(), dy.data(), dz.data()};
+  auto vd = [](std::vector<Vec3>& a) { return reinterpret_cast<double*>(a.data()); };
+  const dem::simd::ParticleArrays pa{vd(s.p.x), vd(s.p.v), vd(s.p.w), vd(s.p.f), vd(s.p.t),
+                                     s.p.r.data(), s.p.inv_m.data(), s.p.inv_I.data()};
+  const dem::simd::PairArrays pl{s.list.i.data(), s.list.j.data(), s.list.rsum.data(), s.list.m_star.data()};
   std::vector<Law::History> h_lanes = s.hist;
   std::vector<Vec3> f_lanes(kPairs, Vec3::Constant(-1)), arm_lanes(kPairs, Vec3::Constant(-1));
   std::vector<std::uint8_t> active(kPairs, 0);
-  for (int q = 0; q < kPairs; q += dem::lanes::kWidth)
-    dem::LaneKernel<Law>::eval8(order.data() + q, s.p, s.list, pp, h_lanes.data(), f_lanes.data(),
-                                arm_lanes.data(), active.data(), dt);
+  const dem::simd::PairState ps{reinterpret_cast<double*>(h_lanes.data()), vd(f_lanes), vd(arm_lanes),
+                                active.data()};
+  const std::size_t done = dem::simd::hertz_mindlin_pairs(touching, 0, kPairs, pa, pl,
+                                                          dem::LaneKernel<Law>::params(pp), ps, dt);
+  ASSERT_EQ(done, std::size_t(kPairs)) << "64 pairs are whole batches of every width";
   int sliding = 0, no_force = 0, sticking = 0;
   for (int k = 0; k < kPairs; ++k) {
     EXPECT_EQ(active[k], 1) << k;
@@ -131,61 +169,26 @@ void check(Real restitution, std::uint64_t seed) {
 
 }  // namespace
 
-#if DEM_HAVE_LANES
 TEST(Lanes, HertzMindlinSameBitsAsScalarWithoutDashpot) {
-  for (std::uint64_t seed = 1; seed <= 20; ++seed) check(1.0, seed);
+  for_each_lane_target([] {
+    for (std::uint64_t seed = 1; seed <= 20; ++seed) check(1.0, seed);
+  });
 }
 TEST(Lanes, HertzMindlinSameBitsAsScalarWithDashpot) {
-  for (std::uint64_t seed = 1; seed <= 20; ++seed) check(0.5, seed);
+  for_each_lane_target([] {
+    for (std::uint64_t seed = 1; seed <= 20; ++seed) check(0.5, seed);
+  });
 }
-// The indexed loads and stores move elements exactly: repeated indices and the last element
-// of an array (the masked fourth double of a Vec3 is never read or written), and a masked
-// store touches only its lanes and leaves the neighbouring elements alone.
-TEST(Lanes, IndexedLoadsAndStoresMoveElementsExactly) {
-  using namespace dem::lanes;
-  std::mt19937_64 rng(7);
-  std::uniform_real_distribution<Real> u(-1, 1);
-  const int n = 37;
-  std::vector<Vec3> v(n);
-  std::vector<Real> s(n);
-  for (int e = 0; e < n; ++e) {
-    v[e] = Vec3(u(rng), u(rng), u(rng));
-    s[e] = u(rng);
-  }
-  for (int trial = 0; trial < 200; ++trial) {
-    Index id[kWidth];
-    for (int l = 0; l < kWidth; ++l) id[l] = Index(rng() % n);
-    if (trial % 4 == 0) id[trial % kWidth] = n - 1;  // the last element
-    const V3 g = load8(v.data(), id);
-    const R gs = load8(s.data(), id);
-    double x[kWidth], y[kWidth], z[kWidth], w[kWidth];
-    _mm512_storeu_pd(x, g.x.v);
-    _mm512_storeu_pd(y, g.y.v);
-    _mm512_storeu_pd(z, g.z.v);
-    _mm512_storeu_pd(w, gs.v);
-    for (int l = 0; l < kWidth; ++l) {
-      EXPECT_TRUE(same_bits(Vec3(x[l], y[l], z[l]), v[std::size_t(id[l])])) << "lane " << l;
-      EXPECT_TRUE(same_bits(w[l], s[std::size_t(id[l])])) << "lane " << l;
-    }
-    // distinct indices for the stores, with the last element among them
-    std::vector<Index> perm(n);
-    for (int e = 0; e < n; ++e) perm[e] = Index(e);
-    std::shuffle(perm.begin(), perm.end(), rng);
-    std::copy(perm.begin(), perm.begin() + kWidth, id);
-    if (trial % 3 == 0 && std::find(id, id + kWidth, n - 1) == id + kWidth) id[trial % kWidth] = n - 1;
-    const M m = trial % 2 ? M(0xFF) : M(rng() & 0xFF);
-    std::vector<Vec3> out(v), expect(v);
-    const V3 val{{_mm512_set_pd(8, 7, 6, 5, 4, 3, 2, 1)}, {_mm512_set_pd(18, 17, 16, 15, 14, 13, 12, 11)},
-                 {_mm512_set_pd(28, 27, 26, 25, 24, 23, 22, 21)}};
-    store8(out.data(), id, val, m);
-    for (int l = 0; l < kWidth; ++l)
-      if ((m >> l) & 1) expect[std::size_t(id[l])] = Vec3(1 + l, 11 + l, 21 + l);
-    for (int e = 0; e < n; ++e) EXPECT_TRUE(same_bits(out[e], expect[e])) << "element " << e << " mask " << int(m);
-  }
+TEST(Lanes, EveryX86TargetAtLeastSse4) {
+  // the targets this CPU reports, widest first, scalar last; any x86-64 CPU of the last 15
+  // years runs SSE4, so the lane tests above ran at least once
+  const std::vector<dem::simd::Target> t = dem::simd::supported();
+  ASSERT_GE(t.size(), 2u);
+  EXPECT_EQ(t.back(), dem::simd::Target::kScalar);
+  EXPECT_EQ(dem::simd::active(), t.front()) << "the default is the widest target";
+  EXPECT_THROW(dem::simd::force("avx1024"), std::invalid_argument);
+  EXPECT_EQ(dem::simd::active(), t.front()) << "a refused target changes nothing";
 }
-#else
-TEST(Lanes, NotBuilt) { GTEST_SKIP() << "no AVX-512 in this build: the scalar law runs alone"; }
-#endif
 
 // ---- the whole pair pass: lanes + scalar tails against the scalar law alone --------------------
 
@@ -280,29 +283,36 @@ bool same_loads(const dem::System& a, const dem::System& b) {
 
 }  // namespace
 
-#if DEM_HAVE_LANES
+// The scalar law on the scalar path is the reference; the lane law on every target, with 1
+// and 2 threads, must match it bit for bit.
 TEST(Lanes, EnginePairPassSameBitsAsScalarLoopWithOneAndTwoThreads) {
   // 512 particles, 600 steps: a few list rebuilds, contacts opening (history resets in the
   // lane sweep) and closing; both thread counts split the blocks into other lane/tail parts.
   for (Real e : {1.0, 0.5}) {
+    dem::simd::force(dem::simd::Target::kScalar);
     const dem::System ref = run_engine<ScalarHertzMindlin>(1, 600, e);
-    EXPECT_TRUE(same_state(run_engine<Law>(1, 600, e), ref)) << "1 thread, e = " << e;
-    EXPECT_TRUE(same_state(run_engine<Law>(2, 600, e), ref)) << "2 threads, e = " << e;
+    EXPECT_TRUE(same_state(run_engine<Law>(2, 600, e), ref)) << "scalar path, 2 threads, e = " << e;
+    for_each_lane_target([&] {
+      EXPECT_TRUE(same_state(run_engine<Law>(1, 600, e), ref)) << "1 thread, e = " << e;
+      EXPECT_TRUE(same_state(run_engine<Law>(2, 600, e), ref)) << "2 threads, e = " << e;
+    });
   }
 }
 
 TEST(Lanes, EngineDieWallSameBitsAsScalarLoopWithOneAndTwoThreads) {
-  // the die's candidates in lanes (die8) and scalar tails against the scalar law alone:
+  // the die's candidates in lanes and scalar tails against the scalar law alone:
   // particle state and the die loads, bit for bit
   for (Real e : {1.0, 0.5}) {
     long most = 0;
+    dem::simd::force(dem::simd::Target::kScalar);
     const dem::System ref = run_engine<ScalarHertzMindlin>(1, 600, e, true, &most);
     ASSERT_GE(most, 24) << "the die must carry contacts for this test to mean anything";
-    for (int threads : {1, 2}) {
-      const dem::System lanes = run_engine<Law>(threads, 600, e, true);
-      EXPECT_TRUE(same_state(lanes, ref)) << threads << " thread(s), e = " << e;
-      EXPECT_TRUE(same_loads(lanes, ref)) << threads << " thread(s), e = " << e;
-    }
+    for_each_lane_target([&] {
+      for (int threads : {1, 2}) {
+        const dem::System lanes = run_engine<Law>(threads, 600, e, true);
+        EXPECT_TRUE(same_state(lanes, ref)) << threads << " thread(s), e = " << e;
+        EXPECT_TRUE(same_loads(lanes, ref)) << threads << " thread(s), e = " << e;
+      }
+    });
   }
 }
-#endif

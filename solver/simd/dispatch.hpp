@@ -1,0 +1,124 @@
+#pragma once
+// The lane kernels and the SIMD target they run on, chosen at run time.
+//
+// One portable build holds every lane kernel compiled for each x86-64 target Google Highway
+// offers (AVX-512, AVX2, SSE4; simd/kernels.cpp); the widest one the CPU supports runs, unless
+// DEM_SIMD or `dem run --simd` names another. "scalar" runs no lane kernel: the engine's scalar
+// loops alone. Every lane performs exactly the scalar law's IEEE operations in its order (no
+// FMA contraction: -ffp-contract=off; sqrt and division are correctly rounded; branches become
+// selects), so every target gives the same bits — tests/cpp/test_lanes.cpp and test_kick.cpp
+// check each kernel on every target the machine has, tests/python/test_simd_targets.py whole runs.
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/types.hpp"
+
+namespace dem::simd {
+
+enum class Target { kScalar, kSse4, kAvx2, kAvx512 };
+
+/// "scalar", "sse4", "avx2", "avx512".
+const char* name(Target t);
+/// The targets this CPU can run, widest first; "scalar" always last.
+std::vector<Target> supported();
+/// The target the kernels run on now.
+Target active();
+/// Runs t from now on (every thread). Throws std::invalid_argument when the CPU lacks it.
+void force(Target t);
+/// "auto" (the widest), or a name of name(); the error names the value and what is allowed.
+void force(const std::string& name);
+/// Doubles per register of the active target (1 for scalar).
+std::size_t width();
+/// Whether a lane kernel runs (the active target is not "scalar").
+inline bool lanes() { return active() != Target::kScalar; }
+
+/// The most pairs a kernel writes past the last touching one (TouchBuf's slack).
+inline constexpr int kMaxWidth = 8;
+
+/// The touching pairs the first sweep found, with what the contact sweep reuses of them: the
+/// pair, its two particles and d = x_j - x_i. Each array has kMaxWidth slots of slack at its end.
+struct Touching {
+  Index* k;
+  Index* i;
+  Index* j;
+  double* dx;
+  double* dy;
+  double* dz;
+};
+
+/// Hertz + Mindlin (paper form) parameters of one interaction, as the lane kernels read them.
+struct HertzMindlinParams {
+  double e_star, beta, mu, g_star;
+};
+
+/// The particle arrays the kernels read and write (Vec3 arrays as 3 doubles each).
+struct ParticleArrays {
+  double* x;
+  double* v;
+  double* w;
+  double* f;
+  double* t;
+  const double* r;
+  const double* inv_m;
+  const double* inv_I;
+};
+
+/// The pair list arrays the kernels read.
+struct PairArrays {
+  const Index* i;
+  const Index* j;
+  const double* rsum;
+  const double* m_star;
+};
+
+/// The per-pair state of Hertz + Mindlin: the history xi (3 doubles a pair), the pair force on
+/// i, its lever arm n x F_t, and the contact flag.
+struct PairState {
+  double* xi;
+  double* f;
+  double* arm;
+  std::uint8_t* active;
+};
+
+/// The first sweep over the listed pairs [k0, k1): appends the touching ones (|x_j - x_i|^2 <
+/// (R_i + R_j)^2) to out from slot n_touch on and returns the new count; a pair apart but in
+/// contact before gets its history, force, lever arm and flag reset (a pair out of contact
+/// before has them zero already).
+std::size_t sweep(std::size_t k0, std::size_t k1, const double* x, const PairArrays& list,
+                  const PairState& st, const Touching& out, std::size_t n_touch);
+
+/// Hertz + Mindlin on the touching pairs t[q0, q1) in full batches of the target's width;
+/// returns where it stopped (the rest, fewer than a batch, is the caller's).
+std::size_t hertz_mindlin_pairs(const Touching& t, std::size_t q0, std::size_t q1,
+                                const ParticleArrays& p, const PairArrays& list,
+                                const HertzMindlinParams& pp, const PairState& st, double dt);
+
+/// The die's candidates cand[q0, q1) (distinct particles) in full batches: contact with the
+/// inner surface of the cylinder of radius rc, force and torque added to the particles, their
+/// history and flag set (reset when apart), wall_f[q] and wall_touch[q] written; the load terms
+/// added to axial, radial and n in candidate order. Returns where it stopped.
+struct WallLoadSums {
+  double axial = 0, radial = 0;
+  long n = 0;
+};
+std::size_t hertz_mindlin_die(const Index* cand, std::size_t q0, std::size_t q1, double rc,
+                              const ParticleArrays& p, const HertzMindlinParams& pw, double* xi,
+                              std::uint8_t* act, double* wall_f, std::uint8_t* wall_touch,
+                              WallLoadSums& acc, double dt);
+
+/// The first half kick and drift of velocity Verlet for the particles [i0, i1), with Cundall's
+/// local damping alpha when damp, the rotation when rot: v += h/m F, x += dt v, w += h/I T.
+void kick_first(const ParticleArrays& p, std::size_t i0, std::size_t i1, double h, double dt,
+                double alpha, bool damp, bool rot);
+/// The second half kick; true when a particle moves more than 0.2 of its radius in a step.
+bool kick_second(const ParticleArrays& p, std::size_t i0, std::size_t i1, double h, double dt,
+                 double alpha, bool damp, bool rot);
+
+/// t += the rolling moment m capped per particle at I |w| / dt (antiparallel to w), for the
+/// particles [i0, i1): RollingConstantTorque::limit in lanes.
+void add_capped_moments(const double* m, const double* w, const double* inv_I, double* t,
+                        std::size_t i0, std::size_t i1, double dt);
+
+}  // namespace dem::simd
