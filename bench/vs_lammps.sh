@@ -24,7 +24,7 @@ for ((r = 1; r <= rounds; ++r)); do
   for w in 1 2; do
     l=$(bash "$lammps" "$w" "$steps" | sed -n 's/.*particle_steps_per_s=\([0-9.e+]*\).*/\1/p')
     o=$(build/bench_dense --full-only --threads "$w" --repeat 1 --steps "$steps" |
-        awk -v w="$w" '$1 == "full" && $(NF-9) == w {print $(NF-8)}')
+        awk -v w="$w" '$1 == "full" && $6 == w {print $7}')
     [[ -n "$l" && -n "$o" ]] || { echo "a run printed no rate (lammps '$l', ours '$o')" >&2; exit 1; }
     echo "round $r workers $w: lammps $l  ours $o particle-steps/s"
     best_lmp[$w]=$(max "${best_lmp[$w]}" "$l")

@@ -39,9 +39,13 @@ HWY_INLINE V max(V a, V b) { return hn::IfThenElse(hn::Lt(a, b), b, a); }
 HWY_INLINE V select(M m, V a, V b) { return hn::IfThenElse(m, a, b); }
 HWY_INLINE bool any(M m) { return !hn::AllFalse(D(), m); }
 HWY_INLINE unsigned bits(M m) {
+#if HWY_TARGET == HWY_AVX3
+  return unsigned(m.raw);
+#else
   std::uint8_t b[8] = {};
   hn::StoreMaskBits(D(), m, b);
   return unsigned(b[0]);
+#endif
 }
 
 struct V3 {
@@ -70,10 +74,102 @@ HWY_INLINE V3 load_rows(const double* base) {
 }
 HWY_INLINE void store_rows(const V3& v, double* base) { hn::StoreInterleaved3(v.x, v.y, v.z, D(), base); }
 
-// Per-lane access to indexed elements: the indices of a batch are in memory (the touching
-// list, the pair list, the die's candidates), so each lane is one scalar load and the register
-// is loaded from the lanes in order (the hardware gather was 2.6x slower on Zen 5). The bits
-// are the elements', whichever way they are moved.
+// Per-lane access to indexed elements. The indices of a batch are in memory (the touching
+// list, the pair list, the die's candidates), so each lane is one load and the registers are
+// assembled by shuffles: on Zen 5 that is ~2.6x faster than the hardware gather (vgatherdpd:
+// 11.3 vs 4.3 ns for eight Vec3, 4.8 vs 1.7 ns for eight doubles; vscatterdpd 12.4 vs 3.9 ns),
+// and a pass through a stack array (the portable form below) cost the pair pass 40 % of its
+// speed against these shuffles (bench_dense, one thread). Highway 1.0.3 has no shuffle-based
+// indexed load, so AVX-512 and AVX2 have their own; the others take the portable form. The
+// bits are the elements', whichever way they are moved.
+#if HWY_TARGET == HWY_AVX3
+
+/// base[id[l]] per lane.
+HWY_INLINE V load_idx(const double* base, const Index* id) {
+  const __m128d a0 = _mm_loadh_pd(_mm_load_sd(base + id[0]), base + id[1]);
+  const __m128d a1 = _mm_loadh_pd(_mm_load_sd(base + id[2]), base + id[3]);
+  const __m128d a2 = _mm_loadh_pd(_mm_load_sd(base + id[4]), base + id[5]);
+  const __m128d a3 = _mm_loadh_pd(_mm_load_sd(base + id[6]), base + id[7]);
+  const __m256d lo = _mm256_insertf128_pd(_mm256_castpd128_pd256(a0), a1, 1);
+  const __m256d hi = _mm256_insertf128_pd(_mm256_castpd128_pd256(a2), a3, 1);
+  return V{_mm512_insertf64x4(_mm512_castpd256_pd512(lo), hi, 1)};
+}
+/// The Vec3 base[id[l]] per lane (3 doubles each): eight masked 256-bit loads (the fourth
+/// double is masked off, so the last element of an array is read safely), an 8x4 transpose.
+HWY_INLINE V3 load_idx3(const double* b, const Index* id) {
+  auto row = [&](int l) { return _mm256_maskz_loadu_pd(0x7, b + 3 * std::ptrdiff_t(id[l])); };
+  // t0 = rows 0|2, t1 = 1|3, t2 = 4|6, t3 = 5|7
+  const __m512d t0 = _mm512_insertf64x4(_mm512_castpd256_pd512(row(0)), row(2), 1);
+  const __m512d t1 = _mm512_insertf64x4(_mm512_castpd256_pd512(row(1)), row(3), 1);
+  const __m512d t2 = _mm512_insertf64x4(_mm512_castpd256_pd512(row(4)), row(6), 1);
+  const __m512d t3 = _mm512_insertf64x4(_mm512_castpd256_pd512(row(5)), row(7), 1);
+  // u0 = x0 x1 z0 z1 x2 x3 z2 z3, u1 = the y (and the masked fourth), u2, u3 the same for 4..7
+  const __m512d u0 = _mm512_unpacklo_pd(t0, t1), u1 = _mm512_unpackhi_pd(t0, t1);
+  const __m512d u2 = _mm512_unpacklo_pd(t2, t3), u3 = _mm512_unpackhi_pd(t2, t3);
+  return {V{_mm512_shuffle_f64x2(u0, u2, 0x88)}, V{_mm512_shuffle_f64x2(u1, u3, 0x88)},
+          V{_mm512_shuffle_f64x2(u0, u2, 0xDD)}};
+}
+/// Lane l of v to base[id[l]] for the lanes in mask, in lane order (a repeated index keeps
+/// the last lane's value): the transpose back, eight masked stores of three doubles.
+HWY_INLINE void store_idx3(const V3& v, double* b, const Index* id, unsigned mask = 0xFFu) {
+  const __m512i pairs = _mm512_setr_epi64(0, 1, 4, 5, 2, 3, 6, 7);
+  // u0 = x0 x1 z0 z1 x2 x3 z2 z3 (u2 for lanes 4..7), u1 = y0 y1 y0 y1 y2 y3 y2 y3 (u3)
+  const __m512d u0 = _mm512_permutexvar_pd(pairs, _mm512_shuffle_f64x2(v.x.raw, v.z.raw, 0x44));
+  const __m512d u2 = _mm512_permutexvar_pd(pairs, _mm512_shuffle_f64x2(v.x.raw, v.z.raw, 0xEE));
+  const __m512d u1 = _mm512_permutexvar_pd(_mm512_setr_epi64(0, 1, 0, 1, 2, 3, 2, 3), v.y.raw);
+  const __m512d u3 = _mm512_permutexvar_pd(_mm512_setr_epi64(4, 5, 4, 5, 6, 7, 6, 7), v.y.raw);
+  // t0 = rows 0|2, t1 = 1|3, t2 = 4|6, t3 = 5|7 (x y z and a fourth that is not stored)
+  const __m512d t0 = _mm512_unpacklo_pd(u0, u1), t1 = _mm512_unpackhi_pd(u0, u1);
+  const __m512d t2 = _mm512_unpacklo_pd(u2, u3), t3 = _mm512_unpackhi_pd(u2, u3);
+  auto put = [&](int l, __m256d r) {
+    _mm256_mask_storeu_pd(b + 3 * std::ptrdiff_t(id[l]), __mmask8(((mask >> l) & 1u) ? 0x7 : 0), r);
+  };
+  put(0, _mm512_extractf64x4_pd(t0, 0));
+  put(1, _mm512_extractf64x4_pd(t1, 0));
+  put(2, _mm512_extractf64x4_pd(t0, 1));
+  put(3, _mm512_extractf64x4_pd(t1, 1));
+  put(4, _mm512_extractf64x4_pd(t2, 0));
+  put(5, _mm512_extractf64x4_pd(t3, 0));
+  put(6, _mm512_extractf64x4_pd(t2, 1));
+  put(7, _mm512_extractf64x4_pd(t3, 1));
+}
+
+#elif HWY_TARGET == HWY_AVX2
+
+HWY_INLINE V load_idx(const double* base, const Index* id) {
+  const __m128d a0 = _mm_loadh_pd(_mm_load_sd(base + id[0]), base + id[1]);
+  const __m128d a1 = _mm_loadh_pd(_mm_load_sd(base + id[2]), base + id[3]);
+  return V{_mm256_insertf128_pd(_mm256_castpd128_pd256(a0), a1, 1)};
+}
+/// Four masked 256-bit loads (the fourth double masked off) and a 4x4 transpose.
+HWY_INLINE V3 load_idx3(const double* b, const Index* id) {
+  const __m256i m3 = _mm256_setr_epi64x(-1, -1, -1, 0);
+  auto row = [&](int l) { return _mm256_maskload_pd(b + 3 * std::ptrdiff_t(id[l]), m3); };
+  const __m256d r0 = row(0), r1 = row(1), r2 = row(2), r3 = row(3);
+  const __m256d t0 = _mm256_unpacklo_pd(r0, r1), t1 = _mm256_unpackhi_pd(r0, r1);  // x0 x1 z0 z1 | y0 y1 .
+  const __m256d t2 = _mm256_unpacklo_pd(r2, r3), t3 = _mm256_unpackhi_pd(r2, r3);
+  return {V{_mm256_permute2f128_pd(t0, t2, 0x20)}, V{_mm256_permute2f128_pd(t1, t3, 0x20)},
+          V{_mm256_permute2f128_pd(t0, t2, 0x31)}};
+}
+HWY_INLINE void store_idx3(const V3& v, double* b, const Index* id, unsigned mask = 0xFFu) {
+  const __m256d xz0 = _mm256_permute2f128_pd(v.x.raw, v.z.raw, 0x20);  // x0 x1 z0 z1
+  const __m256d xz1 = _mm256_permute2f128_pd(v.x.raw, v.z.raw, 0x31);  // x2 x3 z2 z3
+  const __m256d yy0 = _mm256_permute2f128_pd(v.y.raw, v.y.raw, 0x00);  // y0 y1 y0 y1
+  const __m256d yy1 = _mm256_permute2f128_pd(v.y.raw, v.y.raw, 0x11);  // y2 y3 y2 y3
+  // rows: x y z (and a fourth that is not stored)
+  const __m256d r0 = _mm256_unpacklo_pd(xz0, yy0), r1 = _mm256_unpackhi_pd(xz0, yy0);
+  const __m256d r2 = _mm256_unpacklo_pd(xz1, yy1), r3 = _mm256_unpackhi_pd(xz1, yy1);
+  const __m256i m3 = _mm256_setr_epi64x(-1, -1, -1, 0), none = _mm256_setzero_si256();
+  auto put = [&](int l, __m256d r) {
+    _mm256_maskstore_pd(b + 3 * std::ptrdiff_t(id[l]), ((mask >> l) & 1u) ? m3 : none, r);
+  };
+  put(0, r0);
+  put(1, r1);
+  put(2, r2);
+  put(3, r3);
+}
+
+#else
 
 /// base[id[l]] per lane.
 HWY_INLINE V load_idx(const double* base, const Index* id) {
@@ -96,6 +192,8 @@ HWY_INLINE void store_idx3(const V3& v, double* base, const Index* id, unsigned 
     if ((mask >> l) & 1u) std::memcpy(base + 3 * std::ptrdiff_t(id[l]), a + 3 * l, 3 * sizeof(double));
 }
 
+#endif
+
 // ---- the first sweep ---------------------------------------------------------------------------
 
 std::size_t Sweep(std::size_t k0, std::size_t k1, const double* x, const PairArrays& list,
@@ -107,6 +205,21 @@ std::size_t Sweep(std::size_t k0, std::size_t k1, const double* x, const PairArr
     const V3 d = load_idx3(x, ib) - load_idx3(x, ia);
     const V rs = hn::LoadU(D(), list.rsum + k);
     const unsigned touch = bits(hn::Lt(squared_norm(d), rs * rs));
+#if HWY_TARGET == HWY_AVX3
+    // compress in registers, store all eight slots: the slots past the touching ones are slack
+    const __mmask8 m = __mmask8(touch);
+    const __m256i kv = _mm256_add_epi32(_mm256_set1_epi32(int(k)), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7));
+    auto put_i = [&](Index* to, __m256i v) {
+      _mm256_storeu_si256(reinterpret_cast<__m256i*>(to + n), _mm256_maskz_compress_epi32(m, v));
+    };
+    put_i(out.k, kv);
+    put_i(out.i, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(ia)));
+    put_i(out.j, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(ib)));
+    _mm512_storeu_pd(out.dx + n, _mm512_maskz_compress_pd(m, d.x.raw));
+    _mm512_storeu_pd(out.dy + n, _mm512_maskz_compress_pd(m, d.y.raw));
+    _mm512_storeu_pd(out.dz + n, _mm512_maskz_compress_pd(m, d.z.raw));
+    n += std::size_t(__builtin_popcount(touch));
+#else
     HWY_ALIGN double dx[kN], dy[kN], dz[kN];
     hn::Store(d.x, D(), dx);
     hn::Store(d.y, D(), dy);
@@ -120,6 +233,7 @@ std::size_t Sweep(std::size_t k0, std::size_t k1, const double* x, const PairArr
       out.dz[n] = dz[l];
       n += (touch >> l) & 1u;
     }
+#endif
     unsigned reset = 0;
     for (std::size_t l = 0; l < kN; ++l) reset |= unsigned(st.active[k + l] != 0) << l;
     reset &= ~touch;
