@@ -237,6 +237,25 @@ class Section {
 
 }  // namespace
 
+/// A key given twice in one mapping: YAML parsers keep one of them silently.
+void duplicate_keys(const YAML::Node& n, const std::string& path, std::vector<std::string>& errs) {
+  if (n.IsMap()) {
+    std::vector<std::pair<std::string, int>> seen;
+    for (auto it = n.begin(); it != n.end(); ++it) {
+      const std::string k = it->first.IsScalar() ? it->first.Scalar() : show(it->first);
+      const std::string where = path.empty() ? k : path + "." + k;
+      const int line = it->first.Mark().line + 1;
+      for (const auto& [sk, sl] : seen)
+        if (sk == k)
+          errs.push_back(fmt::format("key '{}' is given twice (lines {} and {}); keep one", where, sl, line));
+      seen.emplace_back(k, line);
+      duplicate_keys(it->second, where, errs);
+    }
+  } else if (n.IsSequence()) {
+    for (std::size_t k = 0; k < n.size(); ++k) duplicate_keys(n[k], fmt::format("{}[{}]", path, k), errs);
+  }
+}
+
 Scene parse_scene(const std::string& text, const std::string& source) {
   Scene sc;
   sc.text = text;
@@ -249,6 +268,7 @@ Scene parse_scene(const std::string& text, const std::string& source) {
     throw SceneError(fmt::format("{}: not valid YAML: {}", source, e.what()));
   }
   if (!root.IsMap()) throw SceneError(fmt::format("{}: the scene must be a YAML mapping", source));
+  duplicate_keys(root, "", errs);
 
   Section top(root, "", "", errs);
   sc.seed = static_cast<std::uint64_t>(top.integer("seed"));
@@ -398,8 +418,25 @@ Scene parse_scene(const std::string& text, const std::string& source) {
     errs.push_back("'stages' must be a non-empty list of stages, each with a 'type' "
                    "(fill, compact, unload, hold, relax, bond, compress)");
   } else {
+    bool untyped = false;  // a stage without its type: the order checks would only mislead
     for (std::size_t k = 0; k < st.size(); ++k) {
       const std::string path = fmt::format("stages[{}]", k);
+      if (st[k].IsMap() && !st[k]["type"]) {
+        const std::vector<std::string>& types = find_spec("stage", "type")->choices;
+        std::string unknown;
+        for (auto it = st[k].begin(); it != st[k].end(); ++it) {
+          const std::string key = it->first.IsScalar() ? it->first.Scalar() : show(it->first);
+          const bool known = find_spec("stage", key) ||
+                             std::any_of(types.begin(), types.end(),
+                                         [&](const std::string& t) { return find_spec("stage." + t, key); });
+          if (!known)
+            unknown += fmt::format("{}'{}'{}", unknown.empty() ? "" : ", ", key, suggest(key, {"type"}));
+        }
+        errs.push_back(fmt::format("missing required key '{}.type' (one of {}){}", path, join(types),
+                                   unknown.empty() ? "" : "; unknown key " + unknown));
+        untyped = true;
+        continue;
+      }
       Section gen(st[k], "stage", path, errs);
       StageSpec s;
       s.type = gen.string("type");
@@ -467,7 +504,7 @@ Scene parse_scene(const std::string& text, const std::string& source) {
       sc.stages.push_back(s);
     }
     // order: a fill first unless the particles come from a file, and only one fill
-    for (std::size_t k = 0; k < sc.stages.size(); ++k) {
+    for (std::size_t k = 0; k < sc.stages.size() && !untyped; ++k) {
       if (sc.stages[k].type == "fill" && (k != 0 || from_file))
         errs.push_back(fmt::format("stages[{}]: a fill stage must be the first stage and cannot "
                                    "be combined with particles.from_file", k));
@@ -480,11 +517,11 @@ Scene parse_scene(const std::string& text, const std::string& source) {
                       [](const StageSpec& s) { return s.type == "bond"; }))
         errs.push_back(fmt::format("stages[{}]: bonds are made once; remove the second bond stage", k));
     }
-    if (sc.bonds && std::none_of(sc.stages.begin(), sc.stages.end(),
+    if (sc.bonds && !untyped && std::none_of(sc.stages.begin(), sc.stages.end(),
                                  [](const StageSpec& s) { return s.type == "bond"; }))
       errs.push_back("bonds.model = parallel but no stage of type 'bond' makes them; add one "
                      "(after relax) or set bonds.model: off");
-    if (!from_file && sc.stages.front().type != "fill")
+    if (!from_file && !untyped && sc.stages.front().type != "fill")
       errs.push_back("stages[0]: without particles.from_file the first stage must be 'fill' "
                      "(it creates the particles)");
   }

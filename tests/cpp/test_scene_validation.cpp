@@ -533,3 +533,26 @@ TEST(SceneMultiple, AllProblemsInOneMessage) {
   for (std::size_t at = 0; (at = msg.find("\n  - ", at)) != std::string::npos; ++at) ++lines;
   EXPECT_EQ(lines, 6u) << msg;
 }
+
+// ---- keys given twice, a stage without its type -----------------------------
+
+TEST(SceneDuplicate, TopLevelKeyGivenTwiceNamesBothLines) {
+  const auto msg = refusal(kBase + "seed: 8\n");
+  expect_mentions(msg, {"key 'seed' is given twice (lines 1 and 28)", "keep one"});
+}
+
+TEST(SceneDuplicate, NestedAndStageKeysGivenTwice) {
+  const auto in_section = refusal(edit("  density: 5170.0\n", "  density: 5170.0\n  density: 3000.0\n"));
+  expect_mentions(in_section, {"key 'particles.density' is given twice (lines 6 and 7)"});
+  const auto in_stage = refusal(edit("    velocity: 5.0e-4\n    target_packing: 0.7\n",
+                                     "    velocity: 5.0e-4\n    target_packing: 0.7\n    velocity: 1.0e-3\n"));
+  expect_mentions(in_stage, {"key 'stages[1].velocity' is given twice"});
+}
+
+TEST(SceneType, StageWithAMisspeltTypeKeyNamesItAndSuggestsType) {
+  const auto msg = refusal(edit("  - type: fill\n", "  - typex: fill\n"));
+  expect_mentions(msg, {"missing required key 'stages[0].type' (one of fill, compact", "unknown key 'typex' (did you mean 'type'?)"});
+  // no consequences of the missing type: the first stage is not reported as "not a fill"
+  EXPECT_EQ(msg.find("must be 'fill'"), std::string::npos) << msg;
+  EXPECT_EQ(msg.find("gravity_scale"), std::string::npos) << "a fill key is no unknown key: " << msg;
+}
