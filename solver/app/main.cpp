@@ -47,7 +47,10 @@ int main(int argc, char** argv) {
   auto* run = app.add_subcommand("run", "Run every stage of a scene and write one HDF5 file");
   run->add_option("scene", scene_path, "Scene file (YAML); keys: `dem keys`")->required();
   run->add_option("-o,--output", out_path, "Output HDF5 file")->required();
-  run->add_option("-t,--threads", threads, "OpenMP threads")->check(CLI::Range(1, 256));
+  run->add_option("-t,--threads", threads,
+                  "OpenMP threads, at most: a scene with fewer than 1,000 particles per thread takes "
+                  "fewer (DEM_PARTICLES_PER_THREAD sets the number, 0 always takes all); the bits "
+                  "are the same with any count")->check(CLI::Range(1, 256));
   run->add_flag("-q,--quiet", quiet, "No progress line (the summary line stays)");
   run->add_option("--seed", seed, "Override the scene's seed")->check(CLI::Range(0LL, 4294967295LL));
   std::string simd_target;
@@ -131,6 +134,7 @@ int main(int argc, char** argv) {
                                "checkpoint.every_steps / every_seconds");
     opt.save_state = save_state;
     dem::Simulation sim(scene, opt);
+    sim.threads_used();  // a bad DEM_PARTICLES_PER_THREAD is refused before any work
     if (!start_from.empty() && !(resume && std::filesystem::exists(ckpt_path))) sim.start_from(start_from);
     if (resume && std::filesystem::exists(ckpt_path)) {
       sim.resume(ckpt_path);
@@ -167,7 +171,7 @@ int main(int argc, char** argv) {
       }
     }
     fmt::print("dem: {} particles, {} threads, {:.2f} s wall ->{} -> {}\n",
-               sim.system().p.size(), threads, rec.num_attrs.at("wall_time_s"), stages, out_path);
+               sim.system().p.size(), sim.threads_used(), rec.num_attrs.at("wall_time_s"), stages, out_path);
     return 0;
   } catch (const dem::SceneError& e) {
     fmt::print(stderr, "dem: invalid scene: {}\n", e.what());

@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <array>
 #include <filesystem>
 #include <fstream>
@@ -895,11 +896,36 @@ void Simulation::resume(const std::string& path, bool continuation) {
   last_ckpt_step_ = sys_.step;
 }
 
+namespace {
+/// Below this many particles per thread a second thread costs more (a fork and a join per loop)
+/// than it saves. Whole runs of the paper's physics (fill + compaction; one AMD EPYC Zen 5 core
+/// per thread), 1 vs 2 threads: 180 particles 6.8 vs 11.6 s, 600: 4.2 vs 5.6 s, 2,000: 13.9 vs
+/// 12.9 s, 5,000: 45.0 vs 33.7 s. The thread count never changes a bit of the result.
+/// DEM_PARTICLES_PER_THREAD sets another (0: always the requested count).
+long particles_per_thread() {
+  const char* env = std::getenv("DEM_PARTICLES_PER_THREAD");
+  if (env == nullptr || *env == '\0') return 1000;
+  char* end = nullptr;
+  const long v = std::strtol(env, &end, 10);
+  if (*end != '\0' || v < 0)
+    throw std::invalid_argument(fmt::format("DEM_PARTICLES_PER_THREAD = '{}': a whole number >= 0 "
+                                            "(0: always the requested threads)", env));
+  return v;
+}
+}  // namespace
+
+int Simulation::threads_used() const {
+  const long per = particles_per_thread();
+  if (per == 0) return opt_.threads;
+  const long n = sys_.p.size() > 0 ? long(sys_.p.size()) : scene_.count;
+  return int(std::max<long>(1, std::min<long>(opt_.threads, n / per)));
+}
+
 RunRecord Simulation::run() {
   wall_start_ = now_s();
   last_ckpt_wall_ = wall_start_;
   if (started_.empty()) started_ = iso_now();
-  omp_set_num_threads(opt_.threads);
+  omp_set_num_threads(threads_used());
   RunRecord& rec = rec_;
   while (cur_.index < scene_.stages.size()) {
     const StageSpec& st = scene_.stages[cur_.index];
@@ -939,6 +965,7 @@ RunRecord Simulation::run() {
   if (scene_.bonds) rec.str_attrs["bonds"] = "parallel, radius reading " + scene_.bond.radius_reading;
   rec.str_attrs["rolling"] = scene_.rolling;
   rec.num_attrs = {{"threads", double(opt_.threads)},
+                   {"threads_used", double(threads_used())},
                    {"neighbor_skin", scene_.skin},
                    {"neighbor_reach", reach_},
                    {"capillary_s_min", scene_.capillary == "off" ? 0.0 : scene_.s_min},

@@ -52,6 +52,9 @@ class Simulation {
   /// Runs every stage (or the rest of them after resume()); the record holds the time
   /// series and snapshots.
   RunRecord run();
+  /// The threads the run takes: the requested count, fewer where the scene has too few particles
+  /// for them to pay (at least kParticlesPerThread = 1,000 per thread).
+  int threads_used() const;
   /// Restores the state of a checkpoint written by a run of the same scene and solver build;
   /// throws CheckpointError (with the reason) otherwise.
   void resume(const std::string& checkpoint, bool continuation = false);

@@ -77,6 +77,9 @@ def tool_env():
     """Environment for subprocesses: Debian's python3 first, as .ci/run sets it."""
     env = dict(os.environ)
     env["PATH"] = "/usr/bin:" + env.get("PATH", "")
+    # The tiny test scenes would otherwise run on one thread whatever --threads says: the tests
+    # of thread-count determinism need the threads they ask for.
+    env["DEM_PARTICLES_PER_THREAD"] = "0"
     return env
 
 

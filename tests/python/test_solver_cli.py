@@ -53,7 +53,7 @@ UNSTABLE_SCENE = FAST_SCENE.replace(
 )
 
 # Attributes that legitimately differ between two runs of the same scene.
-WALL_CLOCK_ATTRS = {"wall_time_s", "cpu_time_s", "threads", "started", "finished",
+WALL_CLOCK_ATTRS = {"wall_time_s", "cpu_time_s", "threads", "threads_used", "started", "finished",
                     "command_line"}
 GROUP_WALL_CLOCK_ATTRS = {"wall_time_s", "particle_steps_per_s"}
 
