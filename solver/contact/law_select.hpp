@@ -31,16 +31,27 @@ struct LawChoice {
   std::string normal = "hertz", tangential = "off", rolling = "off", bridge = "off";
 };
 
-inline std::unique_ptr<EngineBase> make_engine(const LawChoice& c, const InteractionSpec& pp,
-                                               const InteractionSpec& pw, Real skin, Real reach) {
-  return std::visit(
-      [&](auto n, auto t, auto r, auto b) -> std::unique_ptr<EngineBase> {
-        using Law = ContactLaw<decltype(n), decltype(t), decltype(r), decltype(b)>;
-        return std::make_unique<Engine<Law>>(Law::make(pp), Law::make(pw), skin, reach);
-      },
-      choose<NormalChoice>(c.normal), choose<TangentialChoice>(c.tangential),
-      choose<RollingChoice>(c.rolling), choose<BridgeChoice>(c.bridge));
-}
+/// The engine of the scene's law choice. The 36 instantiations are spread over six translation
+/// units (solver/contact/engines/, one per normal x tangential law) so that they compile in
+/// parallel and no caller compiles them again.
+std::unique_ptr<EngineBase> make_engine(const LawChoice& c, const InteractionSpec& pp,
+                                        const InteractionSpec& pw, Real skin, Real reach);
+
+/// The engines of one normal x tangential pair, every rolling and bridge law (engines/*.cpp).
+template <class N, class T>
+std::unique_ptr<EngineBase> make_engine_nt(const LawChoice& c, const InteractionSpec& pp,
+                                           const InteractionSpec& pw, Real skin, Real reach);
+
+#define DEM_ENGINES(N, T)                                                                       \
+  extern template std::unique_ptr<EngineBase> make_engine_nt<N, T>(                             \
+      const LawChoice&, const InteractionSpec&, const InteractionSpec&, Real, Real);
+DEM_ENGINES(NormalHertz, TangentialOff)
+DEM_ENGINES(NormalHertz, TangentialMindlinPaper)
+DEM_ENGINES(NormalHertz, TangentialMindlinIncremental)
+DEM_ENGINES(NormalThorntonNing, TangentialOff)
+DEM_ENGINES(NormalThorntonNing, TangentialMindlinPaper)
+DEM_ENGINES(NormalThorntonNing, TangentialMindlinIncremental)
+#undef DEM_ENGINES
 
 }  // namespace dem
 

@@ -1,0 +1,7 @@
+// The engines of NormalThorntonNing x TangentialMindlinIncremental, every rolling and bridge law.
+#include "contact/engines/make_engine_nt.hpp"
+
+namespace dem {
+template std::unique_ptr<EngineBase> make_engine_nt<NormalThorntonNing, TangentialMindlinIncremental>(const LawChoice&, const InteractionSpec&,
+                                                                const InteractionSpec&, Real, Real);
+}  // namespace dem

@@ -1,0 +1,7 @@
+// The engines of NormalThorntonNing x TangentialOff, every rolling and bridge law.
+#include "contact/engines/make_engine_nt.hpp"
+
+namespace dem {
+template std::unique_ptr<EngineBase> make_engine_nt<NormalThorntonNing, TangentialOff>(const LawChoice&, const InteractionSpec&,
+                                                                const InteractionSpec&, Real, Real);
+}  // namespace dem
