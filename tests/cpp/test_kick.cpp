@@ -15,20 +15,11 @@
 #include "contact/rolling_friction.hpp"
 #include "integrate/kick.hpp"
 #include "simd/dispatch.hpp"
+#include "simd_targets.hpp"
 
 namespace {
 
-/// Runs body once with each lane target this CPU has forced, then restores the default.
-template <class F>
-void for_each_lane_target(F body) {
-  for (dem::simd::Target t : dem::simd::supported()) {
-    if (t == dem::simd::Target::kScalar) continue;
-    dem::simd::force(t);
-    SCOPED_TRACE(dem::simd::name(t));
-    body();
-  }
-  dem::simd::force("auto");
-}
+using dem::test::for_each_lane_target;
 
 dem::simd::ParticleArrays arrays(dem::Particles& p) {
   auto d = [](std::vector<dem::Vec3>& a) { return reinterpret_cast<double*>(a.data()); };

@@ -19,22 +19,11 @@
 #include "geometry/contact_geometry.hpp"
 #include "neighbors/verlet_list.hpp"
 #include "simd/dispatch.hpp"
+#include "simd_targets.hpp"
 
 namespace {
 
-/// Runs body once with each lane target this CPU has forced, then restores the default.
-template <class F>
-void for_each_lane_target(F body) {
-  for (dem::simd::Target t : dem::simd::supported()) {
-    if (t == dem::simd::Target::kScalar) continue;
-    dem::simd::force(t);
-    SCOPED_TRACE(dem::simd::name(t));
-    const std::size_t w = t == dem::simd::Target::kAvx512 ? 8 : (t == dem::simd::Target::kAvx2 ? 4 : 2);
-    EXPECT_EQ(dem::simd::width(), w) << "the kernels run the forced target";
-    body();
-  }
-  dem::simd::force("auto");
-}
+using dem::test::for_each_lane_target;
 
 using dem::Index;
 using dem::Real;

@@ -634,9 +634,11 @@ def test_stop_signal_checkpoints_at_that_step_and_resumes_to_the_same_bits(bonde
 
 def test_stop_signal_without_checkpoint_says_it_starts_over(bonded_ref, tmp_path):
     """No checkpoint configured: SIGTERM stops the run (exit 143), says a rerun starts over,
-    leaves neither output nor checkpoint. The bonded scene without its checkpoint key, signalled
-    at 40 % of the checkpointed run's wall time."""
-    scene = write_scene(tmp_path, BONDED)
+    leaves neither output nor checkpoint. The bonded scene without its checkpoint key and with a
+    relaxation of millions of steps (so that it cannot end before the signal on a loaded
+    machine), signalled at 40 % of the checkpointed run's wall time."""
+    assert "    steps: 2000\n" in BONDED
+    scene = write_scene(tmp_path, BONDED.replace("    steps: 2000\n", "    steps: 50000000\n"))
     out = tmp_path / "plain.h5"
     proc = subprocess.Popen([str(bonded_ref.dem), "run", str(scene), "-o", str(out), "--quiet",
                              "--threads", "1"],
