@@ -7,9 +7,10 @@
 namespace dem::test {
 
 /// body() with each lane target forced in turn (and the kernels checked to run it), then the
-/// default restored.
+/// target before (the default, or DEM_SIMD's) restored.
 template <class F>
 void for_each_lane_target(F body) {
+  const simd::Target before = simd::active();
   for (simd::Target t : simd::supported()) {
     if (t == simd::Target::kScalar) continue;
     simd::force(t);
@@ -18,7 +19,7 @@ void for_each_lane_target(F body) {
     EXPECT_EQ(simd::width(), w) << "the kernels run the forced target";
     body();
   }
-  simd::force("auto");
+  simd::force(before);
 }
 
 }  // namespace dem::test

@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <cstring>
 #include <random>
 #include <vector>
@@ -174,9 +175,14 @@ TEST(Lanes, EveryX86TargetAtLeastSse4) {
   const std::vector<dem::simd::Target> t = dem::simd::supported();
   ASSERT_GE(t.size(), 2u);
   EXPECT_EQ(t.back(), dem::simd::Target::kScalar);
-  EXPECT_EQ(dem::simd::active(), t.front()) << "the default is the widest target";
+  const char* env = std::getenv("DEM_SIMD");  // the suite may run with a target forced
+  const dem::simd::Target expect = dem::simd::active();
+  if (env == nullptr || *env == '\0' || std::string(env) == "auto")
+    EXPECT_EQ(expect, t.front()) << "the default is the widest target";
+  else
+    EXPECT_STREQ(dem::simd::name(expect), env) << "DEM_SIMD chooses the target";
   EXPECT_THROW(dem::simd::force("avx1024"), std::invalid_argument);
-  EXPECT_EQ(dem::simd::active(), t.front()) << "a refused target changes nothing";
+  EXPECT_EQ(dem::simd::active(), expect) << "a refused target changes nothing";
 }
 
 // ---- the whole pair pass: lanes + scalar tails against the scalar law alone --------------------
