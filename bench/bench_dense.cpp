@@ -41,6 +41,7 @@ struct LeanHertzMindlin {
   static dem::Real flat_radius(const History&, dem::Real r_star, dem::Real delta) {
     return std::sqrt(r_star * std::max<dem::Real>(delta, 0));
   }
+  static bool moments_capped(const Params&) { return false; }
   static dem::Vec3 limit_moments(const dem::Vec3& m, const dem::Vec3&, dem::Real, dem::Real) { return m; }
   static dem::PairForce eval_separated(const dem::ContactGeometry&, const Params&, History& h) {
     h = {};

@@ -67,6 +67,13 @@ struct ContactLaw {
     else
       return false;
   }
+  /// Whether the summed moments of a particle are limited (limit_moments).
+  static bool moments_capped(const Params& p) {
+    if constexpr (Rolling::kEnabled)
+      return Rolling::capped(p.r);
+    else
+      return false;
+  }
   /// Particle-level limit of the summed moments (rolling regularisation).
   static Vec3 limit_moments(const Vec3& m, const Vec3& w, Real inv_I, Real dt) {
     if constexpr (Rolling::kEnabled)

@@ -16,6 +16,8 @@ struct InteractionSpec {
   Real yield_pressure = 0;  // limiting contact pressure p_y [Pa]
   // rolling resistance
   Real mu_roll = 0;         // rolling friction coefficient mu_r [-]
+  Real roll_stiffness = 2.25;  // rolling spring factor kappa [-]
+  bool roll_step_cap = false;  // constant_torque regularised by the I|w|/dt cap
   // pendular capillary bridges
   Real gamma_cos = 0;       // surface tension x cos(contact angle) [N/m]
   Real contact_angle = 0;   // [rad]

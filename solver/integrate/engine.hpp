@@ -647,7 +647,8 @@ class Engine final : public EngineBase {
   void apply_moments(System& s, Real dt) {
     Particles& p = s.p;
     const std::size_t n = p.size();
-    const bool lanes = Law::Rolling::kParticleCap && simd::lanes();
+    const bool capped = Law::moments_capped(pp_);
+    const bool lanes = Law::Rolling::kParticleCap && capped && simd::lanes();
 #pragma omp parallel
     {
       const auto [i0, i1] = thread_particles(n, std::size_t(omp_get_num_threads()), std::size_t(omp_get_thread_num()));
@@ -655,8 +656,10 @@ class Engine final : public EngineBase {
         simd::add_capped_moments(reinterpret_cast<const double*>(roll_.data()),
                                  reinterpret_cast<const double*>(p.w.data()), p.inv_I.data(),
                                  reinterpret_cast<double*>(p.t.data()), i0, i1, dt);
-      } else {
+      } else if (capped) {
         for (std::size_t i = i0; i < i1; ++i) p.t[i] += Law::limit_moments(roll_[i], p.w[i], p.inv_I[i], dt);
+      } else {
+        for (std::size_t i = i0; i < i1; ++i) p.t[i] += roll_[i];
       }
     }
   }

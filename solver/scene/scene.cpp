@@ -338,6 +338,23 @@ Scene parse_scene(const std::string& text, const std::string& source) {
                                sc.rolling));
   if (sc.rolling == "off" && contact.has("rolling_friction"))
     errs.push_back("contact.rolling_friction is given but contact.rolling = off does not use it");
+  if (contact.has("rolling_regularisation")) {
+    sc.rolling_regularisation = contact.string("rolling_regularisation");
+    if (sc.rolling != "constant_torque")
+      errs.push_back(fmt::format("contact.rolling_regularisation is given but contact.rolling = {} "
+                                 "does not use it (only constant_torque does)", sc.rolling));
+  }
+  if (contact.has("rolling_stiffness")) {
+    sc.rolling_stiffness = contact.number("rolling_stiffness");
+    const bool spring = sc.rolling == "epsd" ||
+                        (sc.rolling == "constant_torque" && sc.rolling_regularisation == "spring");
+    if (!spring)
+      errs.push_back(fmt::format("contact.rolling_stiffness is given but no rolling spring uses "
+                                 "it (contact.rolling = {}{}); it applies to epsd and to "
+                                 "constant_torque with rolling_regularisation = spring",
+                                 sc.rolling,
+                                 sc.rolling == "constant_torque" ? ", rolling_regularisation = step_cap" : ""));
+  }
   if (sc.rolling != "off" && sc.tangential == "off")
     errs.push_back(fmt::format("contact.rolling = {} needs a tangential law: a frictionless "
                                "sphere does not roll; allowed: tangential mindlin_deresiewicz "

@@ -47,6 +47,8 @@ struct Scene {
   Real yield_pressure = 0;
   std::string rolling = "off";
   Real mu_roll = 0;
+  std::string rolling_regularisation = "spring";  // constant_torque: spring | step_cap
+  Real rolling_stiffness = 2.25;                  // kappa of the rolling springs
   std::string capillary = "off";
   Real surface_tension = 0.073, contact_angle = 0, liquid_content = 0.05, s_min = 0;
   bool exact_wall_bridge = false;

@@ -91,8 +91,16 @@ std::vector<KeySpec> build() {
                   "thornton_ning dissipates by plasticity and takes no dashpot (must be 1)."));
   v.push_back(choice("contact", "rolling", "off", {"off", "constant_torque", "epsd"},
                      "Rolling resistance: the paper's constant torque -mu_r R |F_n| w/|w| "
-                     "(regularised: it never reverses w within a step), or the EPSD "
+                     "(regularised near rest, contact.rolling_regularisation), or the EPSD "
                      "spring-slider of Ai et al. (2011)."));
+  v.push_back(choice("contact", "rolling_regularisation", "spring", {"spring", "step_cap"},
+                     "constant_torque near rest: a rolling spring per contact side that reaches "
+                     "the paper's torque after a small rotation (stiffness kappa (2 E* a) mu_r^2 "
+                     "R^2, independent of the time step), or the cap I|w|/dt per particle (a "
+                     "damper I/dt at rest: it stiffens as dt shrinks; for ablations)."));
+  v.push_back(num("contact", "rolling_stiffness", "-", "2.25", 0, 1e6, true, false,
+                  "Rolling spring factor kappa of the spring regularisation and of epsd: "
+                  "k_r = kappa (2 E* a) mu_r^2 R^2 (Ai et al. 2011: 2.25)."));
   v.push_back(optional(num("contact", "rolling_friction", "-", "", 0, 10, false, false,
                            "Rolling friction coefficient mu_r (required when rolling is on; "
                            "the paper: 0.2).")));

@@ -65,6 +65,8 @@ Simulation::Simulation(Scene scene, RunOptions opt) : scene_(std::move(scene)), 
   for (InteractionSpec* sp : {&pp_, &pw_}) {
     sp->yield_pressure = scene_.yield_pressure;
     sp->mu_roll = scene_.mu_roll;
+    sp->roll_stiffness = scene_.rolling_stiffness;
+    sp->roll_step_cap = scene_.rolling_regularisation == "step_cap";
     sp->gamma_cos = scene_.surface_tension * std::cos(scene_.contact_angle);
     sp->contact_angle = scene_.contact_angle;
     sp->liquid_fraction = scene_.liquid_content;

@@ -64,7 +64,9 @@ struct Rig {
   dem::InteractionSpec pw;
 };
 
-Rig make_rig(const std::string& rolling, Real v0) {
+/// step_cap: constant_torque regularised by the I|w|/dt cap instead of its rolling spring.
+/// tilt: the plane's slope angle (gravity tilted towards +x) [rad].
+Rig make_rig(const std::string& rolling, Real v0, bool step_cap = false, Real tilt = 0) {
   Rig rig;
   dem::System& sys = rig.sys;
   sys.particle = kMat;
@@ -77,16 +79,17 @@ Rig make_rig(const std::string& rolling, Real v0) {
   dem::InteractionSpec pp = dem::mix(kMat, kMat, kMuS, 1.0);
   rig.pw = dem::mix_rigid(kMat, kMuS, 1.0);
   pp.mu_roll = rig.pw.mu_roll = kMuR;
+  pp.roll_step_cap = rig.pw.roll_step_cap = step_cap;
   rig.pw.wall = true;
-  // static overlap: m g = 4/3 E* sqrt(R) d0^{3/2}
-  rig.fn0 = rig.m * kG;
+  // static overlap: m g cos(tilt) = 4/3 E* sqrt(R) d0^{3/2}
+  rig.fn0 = rig.m * kG * std::cos(tilt);
   const Real d0 = std::pow(3 * rig.fn0 / (4 * rig.pw.e_star * std::sqrt(kR)), 2.0 / 3.0);
   sys.p.x[0] = Vec3(0, 0, kR - d0);
   sys.p.v[0] = Vec3(v0, 0, 0);
   sys.p.w[0] = Vec3(0, v0 / kR, 0);
   for (bool& a : sys.walls.active) a = false;
   sys.walls.active[dem::Walls::kBottom] = true;
-  sys.gravity = Vec3(0, 0, -kG);
+  sys.gravity = Vec3(kG * std::sin(tilt), 0, -kG * std::cos(tilt));
   rig.eng = dem::make_engine({"hertz", "mindlin_deresiewicz", rolling, "off"}, pp, rig.pw,
                              /*skin=*/1e-4, /*reach=*/0);
   return rig;
@@ -118,7 +121,7 @@ constexpr long kLate = 5000;
 
 RollRun run_constant_torque(Real dt, Real v0, long steps_after_stop) {
   SingleThread one;
-  Rig rig = make_rig("constant_torque", v0);
+  Rig rig = make_rig("constant_torque", v0, /*step_cap=*/true);
   dem::System& sys = rig.sys;
   const Real a_ref = -5.0 / 7.0 * kMuR * kG;
   const Real t_ref = v0 / -a_ref;
@@ -185,7 +188,7 @@ RollRun run_constant_torque(Real dt, Real v0, long steps_after_stop) {
 // periods) averages it to ~0.3 % of a. Tolerance 2 % (the brief's): a moment with R*
 // = R/2, a missing factor I/R^2 (a = -mu_r g, +40 %) or any cap active away from
 // rest (decelerates faster) fails it.
-TEST(RollingConstantTorque, RollingSphereDeceleratesAtFiveSeventhsMuRGAndStaysStopped) {
+TEST(RollingConstantTorqueStepCap, RollingSphereDeceleratesAtFiveSeventhsMuRGAndStaysStopped) {
   const Real dt = 1e-5, v0 = 0.1;
   const Real a_ref = -5.0 / 7.0 * kMuR * kG;
   const RollRun r = run_constant_torque(dt, v0, 10000);
@@ -233,7 +236,7 @@ TEST(RollingConstantTorque, RollingSphereDeceleratesAtFiveSeventhsMuRGAndStaysSt
 // from rest the fitted deceleration would change. Both runs resolve the tangential
 // ripple (90 and 180 steps per period), so their fits differ by far less than the
 // ripple's 0.3 %; tolerance 0.5 %.
-TEST(RollingConstantTorque, DecelerationIndependentOfTimeStepAwayFromRest) {
+TEST(RollingConstantTorqueStepCap, DecelerationIndependentOfTimeStepAwayFromRest) {
   const Real v0 = 0.1;
   const RollRun a = run_constant_torque(1e-5, v0, 100);
   const RollRun b = run_constant_torque(0.5e-5, v0, 100);
@@ -244,9 +247,9 @@ TEST(RollingConstantTorque, DecelerationIndependentOfTimeStepAwayFromRest) {
 }
 
 // ---------------------------------------------------------------- zero spin
-TEST(RollingConstantTorque, ZeroSpinGivesExactlyZeroMomentAndNoNaN) {
+TEST(RollingConstantTorqueStepCap, ZeroSpinGivesExactlyZeroMomentAndNoNaN) {
   using RC = dem::RollingConstantTorque;
-  const RC::Params p{kMuR, 1e9};
+  const RC::Params p{kMuR, 1e9, 2.25, /*step_cap=*/true};
   RC::History h;
   const dem::NormalResult nr{2.0, 1e-4, 0};
   // both at rest
@@ -290,8 +293,10 @@ TEST(RollingConstantTorque, ZeroSpinGivesExactlyZeroMomentAndNoNaN) {
 
 // Through the engine: a sphere resting on the plane without spin keeps w exactly 0.
 TEST(RollingConstantTorque, SphereAtRestStaysExactlyAtRest) {
+  for (bool step_cap : {false, true}) {
+  SCOPED_TRACE(step_cap ? "step_cap" : "spring");
   SingleThread one;
-  Rig rig = make_rig("constant_torque", 0.0);
+  Rig rig = make_rig("constant_torque", 0.0, step_cap);
   const Real dt = 1e-5;
   rig.eng->prime(rig.sys, dt);
   for (int k = 0; k < 2000; ++k) {
@@ -301,6 +306,7 @@ TEST(RollingConstantTorque, SphereAtRestStaysExactlyAtRest) {
     ASSERT_EQ(rolling_moment(rig.sys), 0.0) << k;
   }
   EXPECT_GT(normal_force(rig), 0.99 * rig.fn0);  // it is in contact throughout
+  }
 }
 
 // ---------------------------------------------------------------- EPSD
@@ -349,9 +355,10 @@ struct EpsdRun {
   bool finite = true;
 };
 
-EpsdRun run_epsd(Real dt, Real v0, long steps_after_stop) {
+/// A spring-limited rolling law ("epsd", or "constant_torque" with its rolling spring).
+EpsdRun run_epsd(Real dt, Real v0, long steps_after_stop, const char* rolling = "epsd") {
   SingleThread one;
-  Rig rig = make_rig("epsd", v0);
+  Rig rig = make_rig(rolling, v0);
   dem::System& sys = rig.sys;
   const Real a_ref = -5.0 / 7.0 * kMuR * kG, t_ref = v0 / -a_ref;
   EpsdRun out;
@@ -400,10 +407,10 @@ EpsdRun run_epsd(Real dt, Real v0, long steps_after_stop) {
 //  * position: the centre stays within 2 R M_cap/k_r (rocking from one extreme of the
 //    rolling spring to the other) + 2 xi_max of where it stopped (~5e-6 m, vs 1.8 mm
 //    rolled).
-TEST(RollingEpsd, SpinningSphereOnPlaneComesToRest) {
+void expect_spinning_sphere_comes_to_rest(const char* rolling) {
   const Real dt = 1e-5, v0 = 0.05;
-  const EpsdRun r = run_epsd(dt, v0, 10000);
-  Rig rig = make_rig("epsd", v0);  // for the constants only
+  const EpsdRun r = run_epsd(dt, v0, 10000, rolling);
+  Rig rig = make_rig(rolling, v0);  // for the constants only
   const Real a0 = std::sqrt(kR * (kR - rig.sys.p.x[0].z()));
   const Real kr = 2.25 * (2 * rig.pw.e_star * a0) * kMuR * kMuR * kR * kR;
   const Real kt = 8 * rig.pw.g_star * a0;
@@ -411,10 +418,10 @@ TEST(RollingEpsd, SpinningSphereOnPlaneComesToRest) {
   const Real e_bound = mcap * mcap / (2 * kr) + 1.5 * ft_cap * ft_cap / kt;
   const Real x_bound = 2 * kR * mcap / kr + 2 * 1.5 * ft_cap / kt;
   const Real a_ref = -5.0 / 7.0 * kMuR * kG;
-  std::printf("[epsd] a/a_ref = %.6f, t_stop = %.5f s, KE after/KE0 = %.3g (bound %.3g), "
+  std::printf("[%s] a/a_ref = %.6f, t_stop = %.5f s, KE after/KE0 = %.3g (bound %.3g), "
               "|dx| after = %.3g m (bound %.3g), max|w| after %.3g, max|M|/cap %.9f\n",
-              r.a_v / a_ref, r.t_stop, r.max_ke_after / r.ke0, e_bound / r.ke0, r.max_dx_after,
-              x_bound, r.max_w_after, r.max_moment);
+              rolling, r.a_v / a_ref, r.t_stop, r.max_ke_after / r.ke0, e_bound / r.ke0,
+              r.max_dx_after, x_bound, r.max_w_after, r.max_moment);
   ASSERT_TRUE(r.finite);
   EXPECT_NEAR(r.a_v / a_ref, 1.0, 0.02);
   ASSERT_GT(r.t_stop, 0) << "never stopped";
@@ -423,6 +430,129 @@ TEST(RollingEpsd, SpinningSphereOnPlaneComesToRest) {
   EXPECT_LE(r.max_dx_after, x_bound);
   // the spring moment never exceeds mu_r R* F_n (rounding of the recovered moment 1e-12)
   EXPECT_LE(r.max_moment, 1 + 1e-12);
+}
+
+TEST(RollingEpsd, SpinningSphereOnPlaneComesToRest) { expect_spinning_sphere_comes_to_rest("epsd"); }
+
+// ---------------------------------------------------------------- constant torque, spring
+// The default regularisation of the paper's law: a rolling spring per contact side. On a
+// wall (R* = R_i, w_j = 0, w_i tangential) it is the EPSD spring exactly, so the same run
+// and bounds hold: rolling, the moment is the paper's mu_r R F_n (deceleration 5/7 mu_r g,
+// 2 %); at rest it holds the sphere within its elastic range.
+TEST(RollingConstantTorqueSpring, SpinningSphereOnPlaneDeceleratesAndComesToRest) {
+  expect_spinning_sphere_comes_to_rest("constant_torque");
+}
+
+// Law level: each side its own spring on its own full w (twist included, as the paper's
+// w/|w|) and radius: M_i <- M_i - kappa (2E*a) mu_r^2 R_i^2 w_i dt, |M_i| <= mu_r R_i F_n.
+TEST(RollingConstantTorqueSpring, FirstStepCapAndUnloadingPerSide) {
+  using RC = dem::RollingConstantTorque;
+  const Real e_star = 3.0e9, mu_r = 0.2, fn = 5.0, a = 2e-5, dt = 1e-7, kappa = 2.25;
+  const RC::Params p{mu_r, e_star, kappa, false};
+  const Real ri = 0.001, rj = 0.0006;
+  const Vec3 wi(0.3, 40.0, 0.0), wj(0.0, -10.0, 7.0);
+  const dem::ContactGeometry g = dem::sphere_sphere(Vec3(0, 0, 0), Vec3(ri + rj - 1e-6, 0, 0),
+                                                    ri, rj, Vec3::Zero(), Vec3::Zero(), wi, wj,
+                                                    1.0);
+  const dem::NormalResult nr{fn, a, 0};
+  const Real ki = kappa * (2 * e_star * a) * mu_r * mu_r * ri * ri;
+  const Real kj = kappa * (2 * e_star * a) * mu_r * mu_r * rj * rj;
+  RC::History h;
+  dem::RollingMoments mm = RC::eval(g, p, h, nr, dt);
+  EXPECT_LE((mm.mi + ki * dt * wi).norm(), 1e-12 * ki * dt * wi.norm());
+  EXPECT_LE((mm.mj + kj * dt * wj).norm(), 1e-12 * kj * dt * wj.norm());
+  // keeps turning: each side capped at its own mu_r R F_n, antiparallel to its own w
+  const Real cap_i = mu_r * ri * fn, cap_j = mu_r * rj * fn;
+  const long k_full = long(4 * std::max(cap_i / (ki * dt * wi.norm()), cap_j / (kj * dt * wj.norm())));
+  for (long k = 0; k < k_full; ++k) mm = RC::eval(g, p, h, nr, dt);
+  EXPECT_NEAR(mm.mi.norm() / cap_i, 1.0, 1e-12);
+  EXPECT_NEAR(mm.mj.norm() / cap_j, 1.0, 1e-12);
+  EXPECT_LE((mm.mi / mm.mi.norm() + wi.normalized()).norm(), 1e-11);
+  EXPECT_LE((mm.mj / mm.mj.norm() + wj.normalized()).norm(), 1e-11);
+  // reverse i's spin: its spring unloads elastically, by k_i dt |w_i| per step
+  dem::ContactGeometry g2 = g;
+  g2.wi = -wi;
+  mm = RC::eval(g2, p, h, nr, dt);
+  EXPECT_NEAR(mm.mi.norm(), cap_i - ki * dt * wi.norm(), 1e-12 * cap_i);
+  // a wall side (R = 0) carries no moment
+  dem::ContactGeometry gw = g;
+  gw.rj = 0;
+  RC::History hw;
+  EXPECT_TRUE(RC::eval(gw, p, hw, nr, dt).mj == Vec3::Zero());
+  // separation resets it (ContactLaw::separate clears the history)
+  EXPECT_TRUE(RC::History{}.mi == Vec3::Zero());
+}
+
+// ---------------------------------------------------------------- rest, both forms
+// A sphere at rest on a plane inclined at tan(theta) = mu_r / 2: the rolling resistance
+// must hold it (the friction's torque R m g sin(theta) is half the paper's mu_r R F_n).
+//  * spring: it turns by phi = R m g sin(theta) / k_r and stays (rocking about that angle,
+//    undamped); the same for dt and dt/2.
+//  * step_cap: the cap admits w = R m g sin(theta) dt / I every step: the sphere creeps
+//    down the slope at a rate proportional to dt. This is the time-step dependence of the
+//    compaction (docs/accuracy-cost.md, the rolling ablation).
+struct InclineRun {
+  Real phi_mean = 0;     // mean rotation over [t/5, t] [rad]
+  Real creep = 0;        // drift of the mean rotation, [t/2, 3t/4] to [3t/4, t] [rad/s]
+  Real phi_eq = 0;       // R m g sin(theta) / k_r
+  bool finite = true;
+};
+
+InclineRun run_incline(bool step_cap, Real dt, Real t_end) {
+  SingleThread one;
+  const Real tilt = std::atan(0.5 * kMuR);
+  Rig rig = make_rig("constant_torque", 0.0, step_cap, tilt);
+  dem::System& sys = rig.sys;
+  const Real a0 = std::sqrt(kR * (kR - sys.p.x[0].z()));
+  const Real kr = 2.25 * (2 * rig.pw.e_star * a0) * kMuR * kMuR * kR * kR;
+  InclineRun out;
+  out.phi_eq = kR * rig.m * kG * std::sin(tilt) / kr;
+  rig.eng->prime(sys, dt);
+  const long steps = std::lround(t_end / dt);
+  Real phi = 0, sum_phi = 0, sum3 = 0, sum4 = 0;
+  long n_mean = 0, n3 = 0, n4 = 0;
+  for (long k = 0; k < steps; ++k) {
+    rig.eng->step(sys, dt);
+    phi += sys.p.w[0].y() * dt;
+    out.finite = out.finite && sys.p.w[0].allFinite();
+    if (k >= steps / 5) {
+      sum_phi += phi;
+      ++n_mean;
+    }
+    if (k >= steps / 2 && k < 3 * steps / 4) {
+      sum3 += phi;
+      ++n3;
+    } else if (k >= 3 * steps / 4) {
+      sum4 += phi;
+      ++n4;
+    }
+  }
+  out.phi_mean = sum_phi / n_mean;
+  out.creep = (sum4 / n4 - sum3 / n3) / (0.25 * t_end);
+  return out;
+}
+
+TEST(RollingAtRest, ResistanceAtRestDoesNotDependOnTimeStep) {
+  const Real t_end = 0.4;  // ~35 periods of the rolling spring's rocking (11 ms)
+  const InclineRun a = run_incline(false, 1e-5, t_end), b = run_incline(false, 0.5e-5, t_end);
+  const InclineRun ca = run_incline(true, 1e-5, t_end), cb = run_incline(true, 0.5e-5, t_end);
+  std::printf("[rest] spring: phi/phi_eq = %.5f (dt), %.5f (dt/2), drift %.3g / %.3g rad/s; "
+              "step_cap: drift %.4g (dt) / %.4g (dt/2) rad/s, ratio %.4f (phi_eq %.3g rad)\n",
+              a.phi_mean / a.phi_eq, b.phi_mean / b.phi_eq, a.creep, b.creep, ca.creep, cb.creep,
+              ca.creep / cb.creep, a.phi_eq);
+  ASSERT_TRUE(a.finite && b.finite && ca.finite && cb.finite);
+  // spring: the static angle of the closed form (mean over ~30 rocking periods: 3 %),
+  // the same for both steps (0.5 %), and no creep: the mean angle of the last quarter
+  // of the run is that of the quarter before within 10 % of phi_eq (~9 rocking periods
+  // each), where step_cap drifts by ~1.1 phi_eq (dt) per quarter.
+  EXPECT_NEAR(a.phi_mean / a.phi_eq, 1.0, 0.03);
+  EXPECT_NEAR(a.phi_mean / b.phi_mean, 1.0, 0.005);
+  EXPECT_LT(std::abs(a.creep) * 0.25 * t_end, 0.1 * a.phi_eq);
+  EXPECT_LT(std::abs(b.creep) * 0.25 * t_end, 0.1 * b.phi_eq);
+  // step_cap: creeps at g sin(theta) dt / (0.4 R) (5 %), so halving dt halves it
+  const Real creep_ref = kG * std::sin(std::atan(0.5 * kMuR)) * 1e-5 / (0.4 * kR);
+  EXPECT_NEAR(ca.creep / creep_ref, 1.0, 0.05);
+  EXPECT_NEAR(ca.creep / cb.creep, 2.0, 0.1);
 }
 
 }  // namespace
