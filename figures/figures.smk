@@ -167,3 +167,19 @@ rule fig12:
         "../envs/python.yaml"
     script:
         "fig12_accuracy_cost.py"
+
+
+# Fig. 14: each headline output against the time-step fraction, one line per variant.
+rule fig14:
+    input:
+        table=f"{RESULTS}/{{profile}}/tables/ablation.csv",
+    output:
+        pdf=f"{RESULTS}/{{profile}}/figures/fig14_ablation.pdf",
+        png=f"{RESULTS}/{{profile}}/figures/fig14_ablation.png",
+        csv=f"{RESULTS}/{{profile}}/figures/fig14_ablation.csv",
+    log:
+        f"{RESULTS}/{{profile}}/figures/fig14_ablation.log",
+    conda:
+        "../envs/python.yaml"
+    script:
+        "fig14_ablation.py"

@@ -327,3 +327,85 @@ def fidelity_scales(wildcards):
     integer = c.get("integer", [False] * len(keys))
     return [{"path": list(k), "factor": float(wildcards.point), "power": float(pw),
              "integer": bool(it)} for k, pw, it in zip(keys, powers, integer)]
+
+
+# ---- ablation of a fidelity control ------------------------------------------------------------
+
+ABLATION = config.get("ablation", {}) or {}
+ABLATION_VARIANTS = ABLATION.get("variants", {}) or {}
+if "variants_in_study" in ABLATION:
+    for _v in ABLATION["variants_in_study"]:
+        if _v not in ABLATION_VARIANTS:
+            raise ValueError(f"ablation.variants_in_study names {_v!r}, which `variants` does not "
+                             f"define; defined: {sorted(ABLATION_VARIANTS)}")
+    ABLATION_VARIANTS = {v: ABLATION_VARIANTS[v] for v in ABLATION["variants_in_study"]}
+ABLATION_SEEDS = [int(s) for s in ABLATION.get("seeds", [1])]
+if ABLATION_VARIANTS:
+    _all_controls = (config.get("fidelity", {}) or {}).get("controls", {}) or {}
+    if ABLATION.get("control") not in _all_controls:
+        raise ValueError(f"ablation.control {ABLATION.get('control')!r} is not a fidelity control; "
+                         f"defined: {sorted(_all_controls)}")
+    if not ABLATION.get("factors"):
+        raise ValueError("ablation needs `factors` (of the control's setting)")
+    for _name, _v in ABLATION_VARIANTS.items():
+        if not isinstance(_v, dict):
+            raise ValueError(f"ablation variant {_name!r} must map dotted scene key paths to values")
+
+
+def ablation_control():
+    return config["fidelity"]["controls"][ABLATION["control"]]
+
+
+def ablation_paths(variant):
+    """The key paths a variant changes, as lists ([stages, <type>, key] for a stage key)."""
+    return [k.split(".") for k in ABLATION_VARIANTS[variant]]
+
+
+def ablation_run_path(profile, variant, factor, seed):
+    """A variant's run at a factor; the variant without changes is the accuracy-cost study's own
+    run of the control at that factor (fidelity_run_path), not run twice."""
+    if not ABLATION_VARIANTS[variant]:
+        return fidelity_run_path(profile, ABLATION["control"], factor, seed)
+    return f"{RESULTS}/{profile}/ablation/{variant}/{point_name(factor)}/seed{seed}/run.h5"
+
+
+def ablation_settings():
+    return [(v, float(f), s) for v in ABLATION_VARIANTS for f in ABLATION["factors"]
+            for s in ABLATION_SEEDS]
+
+
+def ablation_runs(wildcards):
+    seen = []
+    for v, f, s in ablation_settings():
+        path = ablation_run_path(wildcards.profile, v, f, s)
+        if path not in seen:
+            seen.append(path)
+    return seen
+
+
+def ablation_rows(wildcards):
+    return [{"variant": v, "factor": f, "seed": s,
+             "run": ablation_run_path(wildcards.profile, v, f, s),
+             "changes": {k: val for k, val in ABLATION_VARIANTS[v].items()}}
+            for v, f, s in ablation_settings()]
+
+
+def ablation_sets(wildcards):
+    return [(["seed"], int(wildcards.seed))] + [
+        (k.split("."), val) for k, val in ABLATION_VARIANTS[wildcards.variant].items()]
+
+
+def ablation_scales(wildcards):
+    c = ablation_control()
+    keys = c["keys"]
+    powers = c.get("powers", [1] * len(keys))
+    integer = c.get("integer", [False] * len(keys))
+    return [{"path": list(k), "factor": float(wildcards.point), "power": float(pw),
+             "integer": bool(it)} for k, pw, it in zip(keys, powers, integer)]
+
+
+def ablation_state(wildcards):
+    """The saved state a variant's run continues (state_chain of the control's and the
+    variant's keys): none when either touches the fill."""
+    paths = [list(k) for k in ablation_control()["keys"]] + ablation_paths(wildcards.variant)
+    return state_chain(wildcards.profile, str(FIDELITY["case"]), int(wildcards.seed), paths)[-1:]

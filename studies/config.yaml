@@ -88,6 +88,26 @@ fidelity:
       factors: [0.25, 0.5, 1.0, 2.0]
       reference: 2.0
 
+# Ablation of the time step (Fig. 14, tables ablation*.csv): case `fidelity.case` of
+# `fidelity.profile` at each factor of the fidelity control `control`, once per variant: one
+# effect changed at a time. A variant maps scene key paths (dotted; stages.<type>.<key> for a
+# stage key) to the values they get, null to remove a key; `paper` (no change) shares the
+# accuracy-cost study's runs. `variants_in_study`: the variants run (all if absent).
+ablation:
+  control: time_step
+  factors: [2.0, 1.0, 0.5, 0.25]
+  seeds: [1, 2, 3]
+  variants:
+    paper: {}
+    rolling_step_cap: {contact.rolling_regularisation: step_cap}
+    rolling_epsd: {contact.rolling: epsd, contact.rolling_regularisation: null}
+    rolling_off: {contact.rolling: "off", contact.rolling_friction: null,
+                  contact.rolling_regularisation: null}
+    tangential_incremental: {contact.tangential: mindlin_incremental}
+    bridges_off: {capillary.model: "off", capillary.surface_tension: null,
+                  capillary.liquid_content: null, capillary.contact_angle: null}
+    relax_damping_half: {stages.relax.local_damping: 0.35}
+
 # Stability map (Fig. 13, studies/stability_map.py): its own small scenes, the same for every
 # profile; quick: true runs only its corner cases (tests).
 stability_map:
@@ -114,6 +134,7 @@ scene:
     friction_wall: 0.1
     rolling: constant_torque
     rolling_friction: 0.2           # mu_r
+    rolling_regularisation: spring  # near rest: a rolling spring (dt-independent), not the I|w|/dt cap
   capillary:
     model: pendular                 # s_min: the solver's default (1e-3 mean radius)
     surface_tension: 0.073          # gamma [N/m]

@@ -93,9 +93,12 @@ def get_key(scene, path):
 
 
 def set_key(scene, path, value):
-    """scene[path[0]][path[1]]... = value, creating sections as needed."""
+    """scene[path[0]][path[1]]... = value, creating sections as needed; None removes the key."""
     for node in _parent(scene, path, create=True):
-        node[list(path)[-1]] = value
+        if value is None:
+            node.pop(list(path)[-1], None)
+        else:
+            node[list(path)[-1]] = value
 
 
 def scale_key(scene, path, factor, power=1, integer=False):
