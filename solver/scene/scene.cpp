@@ -397,8 +397,13 @@ Scene parse_scene(const std::string& text, const std::string& source) {
   sc.unsafe_override = ts.boolean("unsafe_override");
   std::string limit;
   if (sc.d_min > 0 && sc.particle.density > 0 && sc.particle.youngs > 0 && sc.max_overlap_ratio > 0) {
-    const InteractionSpec pp = mix(sc.particle, sc.particle, 0, 1);
-    const InteractionSpec pw = sc.wall_rigid ? mix_rigid(sc.particle, 0, 1) : mix(sc.particle, sc.wall, 0, 1);
+    InteractionSpec pp = mix(sc.particle, sc.particle, 0, 1);
+    InteractionSpec pw = sc.wall_rigid ? mix_rigid(sc.particle, 0, 1) : mix(sc.particle, sc.wall, 0, 1);
+    for (InteractionSpec* sp : {&pp, &pw}) {
+      sp->mu_roll = sc.rolling == "off" ? 0.0 : sc.mu_roll;
+      sp->roll_stiffness = sc.rolling_stiffness;
+      sp->roll_step_cap = sc.rolling == "constant_torque" && sc.rolling_regularisation == "step_cap";
+    }
     const CriticalStep c = critical_step(sc.particle, 0.5 * sc.d_min, 0.5 * sc.d_max, 1.0, pp, pw,
                                          sc.max_overlap_ratio, sc.tangential != "off");
     limit = fmt::format("a fraction above 1 is a step above the stable limit dt_crit = {:.4g} s "
@@ -504,6 +509,7 @@ Scene parse_scene(const std::string& text, const std::string& source) {
         s.mass_scaling = body.number("mass_scaling");
         s.snapshot_strains = body.numbers("snapshot_strains");
         s.max_steps = body.integer("max_steps");
+        if (body.has("time_step_fraction")) s.dt_fraction = body.number("time_step_fraction");
         for (Real q : s.snapshot_strains)
           if (q >= s.final_strain)
             errs.push_back(fmt::format("{}.snapshot_strains: {:g} is not below final_strain = {:g}, "

@@ -250,6 +250,10 @@ std::vector<KeySpec> build() {
   }
   v.push_back(integer("stage.compress", "max_steps", "0", 0, 1e12,
                       "Safety limit on steps; 0 = none."));
+  v.push_back(optional(num("stage.compress", "time_step_fraction", "-", "", 0, 1, true, false,
+                           "This stage's fraction of the critical step; default: "
+                           "time_step.fraction (a study of the compression's step can then "
+                           "continue one saved compaction).")));
   return v;
 }
 }  // namespace

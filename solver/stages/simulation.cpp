@@ -66,7 +66,7 @@ Simulation::Simulation(Scene scene, RunOptions opt) : scene_(std::move(scene)), 
     sp->yield_pressure = scene_.yield_pressure;
     sp->mu_roll = scene_.mu_roll;
     sp->roll_stiffness = scene_.rolling_stiffness;
-    sp->roll_step_cap = scene_.rolling_regularisation == "step_cap";
+    sp->roll_step_cap = scene_.rolling == "constant_torque" && scene_.rolling_regularisation == "step_cap";
     sp->gamma_cos = scene_.surface_tension * std::cos(scene_.contact_angle);
     sp->contact_angle = scene_.contact_angle;
     sp->liquid_fraction = scene_.liquid_content;
@@ -446,7 +446,7 @@ bool Simulation::begin_stage(const StageSpec& st, RunRecord& rec) {
   }
   r.ts = Series(columns());
   c.cs = critical(s);
-  c.dt = scene_.dt_fraction * c.cs.dt_crit;
+  c.dt = (st.dt_fraction > 0 ? st.dt_fraction : scene_.dt_fraction) * c.cs.dt_crit;
   const Real dt = c.dt;
   if (!primed_) {
     engine_->prime(sys_, dt);
@@ -606,7 +606,7 @@ void Simulation::end_stage(const StageSpec& st, RunRecord& rec) {
                  {"dt_crit", cs.dt_crit},
                  {"dt_rayleigh", cs.rayleigh},
                  {"dt_contact", cs.contact},
-                 {"dt_fraction", scene_.dt_fraction},
+                 {"dt_fraction", st.dt_fraction > 0 ? st.dt_fraction : scene_.dt_fraction},
                  {"mass_scaling", s},
                  {"steps", double(sys_.step - steps0)},
                  {"wall_time_s", wall},

@@ -21,6 +21,7 @@
 
 #include "contact/law_select.hpp"
 #include "core/system.hpp"
+#include "integrate/time_step.hpp"
 
 namespace {
 
@@ -555,4 +556,32 @@ TEST(RollingAtRest, ResistanceAtRestDoesNotDependOnTimeStep) {
   EXPECT_NEAR(ca.creep / cb.creep, 2.0, 0.1);
 }
 
+}  // namespace
+
+namespace {
+// The critical step counts the rolling spring: sqrt(I/k_r) of the smallest particle,
+// k_r = kappa (2 E* a) mu_r^2 R^2, a at max_overlap_ratio. At kappa = 2.25, mu_r = 0.2 its
+// frequency is sqrt(1.25 kappa mu_r^2) = 0.34 of the normal mode's: not limiting. A stiff
+// spring (kappa = 1e4) limits the step, and the step cap (no spring) never does.
+TEST(RollingSpringStep, CriticalStepCountsTheRollingSpring) {
+  const dem::Material glass{2500, 1.0e9, 0.30};
+  const Real rmin = 0.001, rmax = 0.002, ratio = 0.05;
+  dem::InteractionSpec pp = dem::mix(glass, glass, 0.3, 1.0), pw = dem::mix_rigid(glass, 0.1, 1.0);
+  const dem::CriticalStep none = dem::critical_step(glass, rmin, rmax, 1.0, pp, pw, ratio);
+  for (dem::InteractionSpec* sp : {&pp, &pw}) sp->mu_roll = 0.2;
+  const dem::CriticalStep soft = dem::critical_step(glass, rmin, rmax, 1.0, pp, pw, ratio);
+  EXPECT_EQ(soft.contact, none.contact);
+  for (dem::InteractionSpec* sp : {&pp, &pw}) sp->roll_stiffness = 1e4;
+  const dem::CriticalStep stiff = dem::critical_step(glass, rmin, rmax, 1.0, pp, pw, ratio);
+  // the particle-wall contact of the smallest particle: a = sqrt(R delta), delta = ratio R
+  const Real m = glass.density * 4.0 / 3.0 * dem::kPi * rmin * rmin * rmin;
+  const Real a = std::sqrt(rmin * ratio * rmin);
+  const Real kr_r2 = 1e4 * 2 * pw.e_star * a * 0.04;
+  const Real ref = std::sqrt(0.4 * m / kr_r2);
+  EXPECT_NEAR(stiff.contact / ref, 1.0, 1e-12);
+  EXPECT_LT(stiff.contact, none.contact);
+  EXPECT_NE(stiff.limiting.find("rolling spring"), std::string::npos) << stiff.limiting;
+  for (dem::InteractionSpec* sp : {&pp, &pw}) sp->roll_step_cap = true;
+  EXPECT_EQ(dem::critical_step(glass, rmin, rmax, 1.0, pp, pw, ratio).contact, none.contact);
+}
 }  // namespace

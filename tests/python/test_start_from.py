@@ -136,3 +136,23 @@ def test_resumed_continuation_keeps_its_origin(made, dem, tmp_path):
     _, cont, _ = contents(d / "cont.h5")
     _, resumed, _ = contents(out)
     assert [n for n in cont if cont[n] != resumed.get(n)] == []
+
+
+def test_the_compression_may_take_its_own_time_step(made, dem, tmp_path):
+    """compress.time_step_fraction: the compression's own step, continuing the same saved
+    compaction (a study of the compression's step recompacts nothing); the stage records it."""
+    _, state = made
+    scene = write_scene(tmp_path, BONDED.replace(
+        "  - type: compress\n", "  - type: compress\n    time_step_fraction: 0.05\n"))
+    proc = run_dem(dem, "run", scene, "-o", tmp_path / "out.h5", "--start-from", state, "--quiet")
+    assert proc.returncode == 0, proc.stderr
+    with h5py.File(tmp_path / "out.h5") as f:
+        comp, press = f["timeseries/compact"].attrs, f["timeseries/compress"].attrs
+        assert float(press["dt_fraction"]) == 0.05
+        assert float(press["dt"]) == pytest.approx(0.05 * float(press["dt_crit"]), rel=1e-12)
+        assert float(comp["dt_fraction"]) != 0.05
+    bad = write_scene(tmp_path, BONDED.replace(
+        "  - type: compress\n", "  - type: compress\n    time_step_fraction: 1.5\n"), "bad.yaml")
+    proc = run_dem(dem, "run", bad, "-o", tmp_path / "bad.h5", "--quiet")
+    assert proc.returncode != 0 and "time_step_fraction" in proc.stderr
+    assert not (tmp_path / "bad.h5").exists()
