@@ -39,6 +39,7 @@ OUTPUTS = (
 )
 TITLES = {
     "time_step": "time step / critical step",
+    "compress_time_step": "time step of the compression",
     "mass_scaling": "mass scaling (compaction)",
     "punch_speed": "punch speed (compression)",
     "particle_count": "particle count (die size)",

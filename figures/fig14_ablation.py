@@ -4,8 +4,9 @@ One panel per headline output (consolidation pressure at the target packing, com
 strength, strain at the peak, broken-bond fraction at the peak): the seed mean of each variant of
 the ablation (studies/config.yaml, `ablation`: the profile's physics, then one effect changed at
 a time) against the time-step fraction [log], error bars one standard error of the seed mean.
-`paper` is the profile's own physics (constant-torque rolling with its rolling spring); a line
-that stays flat within its error bars is converged in the time step.
+`paper` is the profile's own physics (constant-torque rolling with its rolling spring), drawn
+first, in black; a line that stays flat within its error bars is converged in the time step. A
+variant that changes only a later stage (the relaxation's damping) has the `paper` pressures.
 
 Table (CSV): one row per plotted point: variant, dt_fraction, output, mean, se, n_seeds,
 change_pct (against the variant's finest step), limit, order.
@@ -21,6 +22,7 @@ import pandas as pd
 import style  # noqa: I100 (sets the Agg backend before pyplot is imported anywhere)
 
 import matplotlib.pyplot as plt  # noqa: E402,I100
+from matplotlib.ticker import FixedLocator, FuncFormatter, NullLocator  # noqa: E402
 
 OUTPUTS = (
     ("consolidation_pressure_pa", "consolidation pressure [MPa]", 1e-6),
@@ -53,18 +55,26 @@ def plotted_table(t):
 def build(t):
     table = plotted_table(t)
     variants = list(dict.fromkeys(t["variant"]))
+    if "paper" in variants:  # the profile's own physics first, in black
+        variants.remove("paper")
+        variants.insert(0, "paper")
+    fractions = sorted(set(table["dt_fraction"].round(6)))
     fig, axes = plt.subplots(2, 2, figsize=(style.DOUBLE_COLUMN, 0.62 * style.DOUBLE_COLUMN))
     for ax, (key, label, _scale) in zip(axes.flat, OUTPUTS):
         for k, v in enumerate(variants):
             d = table[(table["variant"] == v) & (table["output"] == key)].sort_values("dt_fraction")
             ax.errorbar(d["dt_fraction"], d["mean"], yerr=d["se"].fillna(0), marker="o",
-                        color=COLORS[k % len(COLORS)], capsize=2, lw=1.4 if v == "paper" else 0.9,
+                        color=COLORS[k % len(COLORS)], capsize=2, lw=1.6 if v == "paper" else 0.9,
                         label=v.replace("_", " "))
         ax.set_xscale("log")
+        ax.xaxis.set_major_locator(FixedLocator(fractions))
+        ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _pos: f"{v:g}"))
+        ax.xaxis.set_minor_locator(NullLocator())
         ax.set_xlabel("time step / critical step")
         ax.set_ylabel(label)
-    axes.flat[0].legend(loc="best", ncol=2)
-    fig.tight_layout()
+    handles, labels = axes.flat[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=4, bbox_to_anchor=(0.5, 0.0))
+    fig.tight_layout(rect=(0, 0.08, 1, 1))
     return fig, table
 
 

@@ -169,10 +169,11 @@ rule fig12:
         "fig12_accuracy_cost.py"
 
 
-# Fig. 14: each headline output against the time-step fraction, one line per variant.
+# Fig. 14: each headline output against the time-step fraction, one line per variant (the
+# ablation of the profile the accuracy-cost study varies).
 rule fig14:
     input:
-        table=f"{RESULTS}/{{profile}}/tables/ablation.csv",
+        table=lambda wc: table_file(fidelity_profile(wc.profile), "ablation.csv"),
     output:
         pdf=f"{RESULTS}/{{profile}}/figures/fig14_ablation.pdf",
         png=f"{RESULTS}/{{profile}}/figures/fig14_ablation.png",

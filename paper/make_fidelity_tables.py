@@ -37,6 +37,7 @@ OUTPUTS = (
 )
 LABELS = {
     "time_step": "time step / critical step",
+    "compress_time_step": "time step of the compression / critical step",
     "mass_scaling": "mass scaling $s$ (die compaction)",
     "punch_speed": "punch speed, compression [m/s]",
     "particle_count": "particles $N$ ($D \\propto N^{1/3}$)",

@@ -64,8 +64,8 @@ rule ablation_table:
         "summarise_ablation.py"
 
 
-# The study's own target (also in `all`): the table and Fig. 14 of the profile it varies.
+# The study's own target (the paper, hence `all`, includes it): the table and Fig. 14.
 rule ablation:
     input:
         table_file(fidelity_profile(PROFILE), "ablation.csv"),
-        figure_file(fidelity_profile(PROFILE), "fig14_ablation.pdf"),
+        figure_file(PROFILE, "fig14_ablation.pdf"),

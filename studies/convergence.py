@@ -4,16 +4,20 @@ fit_limit(h, x): x (one value per run, several seeds per h) fitted as x = x0 + c
   1. The straight line x = a + b h (least squares over every run): if its slope is within two
      standard errors of 0, the output shows no trend over the settings (converged to the
      scatter): x0 is the mean of every run, order NaN.
-  2. Otherwise p is the order that fits best (least squares over p in 0.25 ... 4, in steps of
+  2. Otherwise p is the order that fits best (least squares over p in 0.5 ... 4, in steps of
      0.05) and x0, c the straight line in h^p; x0's standard error is that of the intercept of
-     this line at the fitted p (the uncertainty of p itself is not propagated).
-Returns {limit, limit_se, order, trend (bool), slope, slope_se} (slope, slope_se: of step 1).
+     this line at the fitted p (the uncertainty of p itself is not propagated). If the best p
+     is the smallest, 0.5, the runs do not converge over the settings at any order a
+     consistent scheme shows: converging False, and limit and limit_se NaN (an intercept
+     extrapolated that far means nothing).
+Returns {limit, limit_se, order, trend (bool), converging (bool), slope, slope_se} (slope,
+slope_se: of step 1).
 """
 import math
 
 import numpy as np
 
-ORDERS = np.round(np.arange(0.25, 4.0001, 0.05), 2)
+ORDERS = np.round(np.arange(0.5, 4.0001, 0.05), 2)
 
 
 def _line(u, x):
@@ -36,12 +40,13 @@ def fit_limit(h, x):
     keep = np.isfinite(h) & np.isfinite(x)
     h, x = h[keep], x[keep]
     out = {"limit": math.nan, "limit_se": math.nan, "order": math.nan, "trend": False,
-           "slope": math.nan, "slope_se": math.nan}
+           "converging": False, "slope": math.nan, "slope_se": math.nan}
     if len(np.unique(h)) < 2 or len(x) < 3:
         return out
     _a, b, _sa, sb, _ = _line(h, x)
     out["slope"], out["slope_se"] = b, sb
     if not (abs(b) > 2 * sb):
+        out["converging"] = True
         out["limit"] = float(x.mean())
         out["limit_se"] = float(x.std(ddof=1) / math.sqrt(len(x)))
         return out
@@ -51,5 +56,7 @@ def fit_limit(h, x):
         if best is None or sse < best[0]:
             best = (sse, p, a, sa)
     _sse, p, a, sa = best
-    out.update(limit=float(a), limit_se=float(sa), order=float(p), trend=True)
+    out.update(order=float(p), trend=True)
+    if p > ORDERS[0]:
+        out.update(limit=float(a), limit_se=float(sa), converging=True)
     return out

@@ -9,7 +9,7 @@ for each output X:
   X, X_scatter            seed mean; seed standard deviation / mean
   X_change, X_change_se   (mean - mean at the variant's finest setting) / that mean, and its
                           standard error from the two settings' seed scatters
-  X_limit, X_limit_se, X_order, X_trend
+  X_limit, X_limit_se, X_order, X_trend, X_converging
                           the variant's limit as the time-step fraction goes to 0
                           (studies/convergence.py: a fit x = x0 + c dt^p over every run of
                           the variant; trend False: no slope beyond two standard errors, the
@@ -81,6 +81,7 @@ def table(runs):
                 row[f"{x}_limit_se"] = f["limit_se"]
                 row[f"{x}_order"] = f["order"]
                 row[f"{x}_trend"] = f["trend"]
+                row[f"{x}_converging"] = f["converging"]
                 lim = f["limit"]
                 row[f"{x}_error"] = (m - lim) / lim if lim else math.nan
                 row[f"{x}_error_se"] = (math.sqrt(sd**2 / len(g) + f["limit_se"] ** 2) / abs(lim)

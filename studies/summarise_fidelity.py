@@ -6,8 +6,9 @@ fidelity_runs.csv, one row per run:
   setting                              the scaled scene value (first key of the control)
   consolidation_pressure_pa, strength_pa, strain_at_peak, broken_fraction_at_peak
                                        the headline outputs (as in compaction.csv / strength.csv)
-  dt_fraction, v_sqrt_s_m_s, inertial_number_at_target
-                                       time-step fraction; punch speed x sqrt(mass scaling) and
+  dt_fraction, compress_dt_fraction, v_sqrt_s_m_s, inertial_number_at_target
+                                       time-step fraction (of the compaction; of the compression);
+                                       punch speed x sqrt(mass scaling) and
                                        the inertial number at the target packing (die compaction)
   strain_rate_per_s, inertial_number_compress
                                        of the unconfined compression: I = rate d_mean sqrt(rho/sigma_c)
@@ -21,6 +22,10 @@ fidelity_runs.csv, one row per run:
                                        result as if it were run alone, shared stages included
 
 fidelity.csv, one row per control and factor (seeds pooled):
+  (controls with `limit_variable` in the config, e.g. dt_fraction: also X_limit, X_limit_se,
+  X_order, X_trend, X_converging -- the output's limit as that variable goes to 0, fitted over every run of
+  the control by studies/convergence.py -- and X_error_vs_limit, X_error_vs_limit_se, and
+  within_5pct_of_limit, cheapest_within_5pct_of_limit)
   n_seeds, setting, the measures above as seed means (wall_time_s, cost_s ...) and for each output X:
   X (mean), X_scatter (seed standard deviation / mean; the base runs' when one seed),
   X_error ((mean - reference mean) / reference mean), X_error_se (its standard error from the
@@ -47,12 +52,13 @@ else:
 sys.path.insert(0, str(_HERE.parent / "figures"))
 sys.path.insert(0, str(_HERE))
 
+import convergence  # noqa: E402
 import summarise_compaction  # noqa: E402
 import summarise_strength  # noqa: E402
 from runs import Run  # noqa: E402
 
 OUTPUTS = ("consolidation_pressure_pa", "strength_pa", "strain_at_peak", "broken_fraction_at_peak")
-MEASURES = ("setting", "dt_fraction", "v_sqrt_s_m_s", "inertial_number_at_target",
+MEASURES = ("setting", "dt_fraction", "compress_dt_fraction", "v_sqrt_s_m_s", "inertial_number_at_target",
             "strain_rate_per_s", "inertial_number_compress", "particles", "die_over_d",
             "skin_over_dmin", "steps", "particle_steps", "wall_time_s", "cpu_time_s", "cost_s")
 TOLERANCE = 0.05
@@ -96,6 +102,7 @@ def run_row(run, control, factor, seed, reference, first_key=None):
         "strain_at_peak": strength["strain_at_peak"],
         "broken_fraction_at_peak": strength["broken_fraction_at_peak"],
         "dt_fraction": float(c_attrs["dt_fraction"]),
+        "compress_dt_fraction": float(k_attrs.get("dt_fraction", c_attrs["dt_fraction"])),
         "v_sqrt_s_m_s": float(c_attrs["punch_velocity"]) * math.sqrt(float(c_attrs["mass_scaling"])),
         "inertial_number_at_target": comp["inertial_number_at_target"],
         "strain_rate_per_s": rate,
@@ -114,8 +121,11 @@ def run_row(run, control, factor, seed, reference, first_key=None):
     return row
 
 
-def errors(runs):
-    """Per control and factor: seed means, scatter, error against the control's reference."""
+def errors(runs, limit_variables=None):
+    """Per control and factor: seed means, scatter, error against the control's reference;
+    for a control in limit_variables ({control: run column}), also against the limit of each
+    output as that column goes to 0."""
+    limit_variables = limit_variables or {}
     base = runs[runs["factor"] == 1.0].drop_duplicates("seed")  # shared by every control
     base_scatter = {
         x: (base[x].std(ddof=1) / abs(base[x].mean()) if len(base) > 1 else np.nan)
@@ -143,6 +153,25 @@ def errors(runs):
             )
             ok = ok and bool(abs(err) <= TOLERANCE)
         row["within_5pct"] = ok
+        var = limit_variables.get(control)
+        if var:
+            every = runs[runs["control"] == control]
+            ok_lim = True
+            for x in OUTPUTS:
+                f = convergence.fit_limit(every[var], every[x])
+                lim, mean = f["limit"], g[x].mean()
+                sd = g[x].std(ddof=1) if len(g) > 1 else base_scatter[x] * abs(mean)
+                row[f"{x}_limit"] = lim
+                row[f"{x}_limit_se"] = f["limit_se"]
+                row[f"{x}_order"] = f["order"]
+                row[f"{x}_trend"] = f["trend"]
+                row[f"{x}_converging"] = f["converging"]
+                err = (mean - lim) / lim if lim else np.nan
+                row[f"{x}_error_vs_limit"] = err
+                row[f"{x}_error_vs_limit_se"] = (math.sqrt(sd**2 / len(g) + f["limit_se"] ** 2)
+                                                 / abs(lim) if lim else np.nan)
+                ok_lim = ok_lim and bool(f["converging"] and abs(err) <= TOLERANCE)
+            row["within_5pct_of_limit"] = ok_lim
         rows.append(row)
     t = pd.DataFrame(rows)
     t["cheapest_within_5pct"] = False
@@ -150,10 +179,16 @@ def errors(runs):
         ok = g[g["within_5pct"]]
         if len(ok):
             t.loc[ok["cost_s"].idxmin(), "cheapest_within_5pct"] = True
+    if "within_5pct_of_limit" in t:
+        t["cheapest_within_5pct_of_limit"] = False
+        for control, g in t.groupby("control", sort=False):
+            ok = g[g["within_5pct_of_limit"].fillna(False).astype(bool)]
+            if len(ok):
+                t.loc[ok["cost_s"].idxmin(), "cheapest_within_5pct_of_limit"] = True
     return t
 
 
-def build(rows, first_keys=None):
+def build(rows, first_keys=None, limit_variables=None):
     first_keys = first_keys or {}
     records = [
         run_row(Run(r["run"]), r["control"], r["factor"], r["seed"], r["reference"],
@@ -161,11 +196,11 @@ def build(rows, first_keys=None):
         for r in rows
     ]
     runs = pd.DataFrame(records)
-    return runs, errors(runs)
+    return runs, errors(runs, limit_variables)
 
 
-def write(runs_csv, errors_csv, rows, first_keys=None):
-    runs, errs = build(rows, first_keys)
+def write(runs_csv, errors_csv, rows, first_keys=None, limit_variables=None):
+    runs, errs = build(rows, first_keys, limit_variables)
     for path, t in ((runs_csv, runs), (errors_csv, errs)):
         Path(path).parent.mkdir(parents=True, exist_ok=True)
         tmp = Path(str(path) + ".tmp")
@@ -180,16 +215,31 @@ def main(argv):
     rows = json.loads(Path(argv[2]).read_text())
     import yaml  # noqa: PLC0415 (the command line reads the controls' keys from the config)
     config = yaml.safe_load(Path(argv[3] if len(argv) == 4 else _HERE / "config.yaml").read_text())
-    first_keys = {n: c["keys"][0] for n, c in config.get("fidelity", {}).get("controls", {}).items()}
-    runs, errs = write(argv[0], argv[1], rows, first_keys)
+    controls = config.get("fidelity", {}).get("controls", {})
+    first_keys = {n: c["keys"][0] for n, c in controls.items()}
+    runs, errs = write(argv[0], argv[1], rows, first_keys, limit_variables(controls))
     print(errs.to_string(index=False))
+
+
+def limit_variables(controls):
+    """{control: the run column whose limit at 0 the control's `limit_variable` names}."""
+    out = {}
+    for name, c in controls.items():
+        var = c.get("limit_variable")
+        if var:
+            if var not in MEASURES:
+                raise ValueError(f"fidelity control {name!r}: limit_variable {var!r} is not a "
+                                 f"measure of the runs; allowed: {list(MEASURES)}")
+            out[name] = var
+    return out
 
 
 def run_from_snakemake(sm):
     controls = sm.config.get("fidelity", {}).get("controls", {})
     first_keys = {name: c["keys"][0] for name, c in controls.items()}
     with open(sm.log[0], "w") as log:
-        runs, errs = write(sm.output.runs, sm.output.errors, sm.params.rows, first_keys)
+        runs, errs = write(sm.output.runs, sm.output.errors, sm.params.rows, first_keys,
+                           limit_variables(controls))
         log.write(errs.to_string(index=False) + "\n")
 
 

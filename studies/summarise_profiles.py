@@ -9,6 +9,7 @@ result, not a measured comparison with a run of another profile.
 
 Where each profile sits on a control's axis (study profile: subscript 0):
   time_step       dt_fraction / dt_fraction_0
+  compress_time_step  the compression's own fraction / that of the study profile
   mass_scaling    (v sqrt(s) / (v sqrt(s))_0)^2 of the die compaction (the study scales s at a
                   fixed v; only v sqrt(s) matters: mass scaling is time stretched by sqrt(s))
   punch_speed     (v / h) / (v / h)_0 of the unconfined compression, h the compact height
@@ -73,6 +74,8 @@ def settings(scene):
         "particles": n,
         "die_over_d": D / d_mean,
         "dt_fraction": float(scene.get("time_step", {}).get("fraction", 0.2)),
+        "compress_dt_fraction": float(press.get("time_step_fraction",
+                                                scene.get("time_step", {}).get("fraction", 0.2))),
         "v_sqrt_s_m_s": float(comp["velocity"]) * math.sqrt(float(comp.get("mass_scaling", 1.0))),
         "compress_strain_rate_est": float(press["velocity"]) / h,
         "skin_over_dmin": float(scene.get("neighbor", {}).get("skin", 0.25 * dmin)) / dmin,
@@ -82,6 +85,7 @@ def settings(scene):
 def factors(s, s0):
     return {
         "time_step": s["dt_fraction"] / s0["dt_fraction"],
+        "compress_time_step": s["compress_dt_fraction"] / s0["compress_dt_fraction"],
         "mass_scaling": (s["v_sqrt_s_m_s"] / s0["v_sqrt_s_m_s"]) ** 2,
         "punch_speed": s["compress_strain_rate_est"] / s0["compress_strain_rate_est"],
         "particle_count": s["die_over_d"] / s0["die_over_d"],

@@ -128,5 +128,10 @@ def test_fit_limit_finds_the_order_and_the_limit():
     f2 = convergence.fit_limit(h, flat)
     assert not f2["trend"] and math.isnan(f2["order"])
     assert f2["limit"] == pytest.approx(flat.mean())
+    # a trend too slow for any consistent scheme: not converging, no limit
+    slow = 10.0 + 3.0 * h**0.2 + rng.normal(0, 0.01, h.size)
+    f3 = convergence.fit_limit(h, slow)
+    assert f3["trend"] and not f3["converging"] and math.isnan(f3["limit"])
+    assert f["converging"] and f2["converging"]
     # too little to fit
     assert math.isnan(convergence.fit_limit([0.1, 0.1], [1.0, 2.0])["limit"])
