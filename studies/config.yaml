@@ -54,26 +54,36 @@ fidelity:
   profile: smoke
   case: 1
   seeds: [1, 2, 3]
-  controls_in_study: [time_step, mass_scaling, punch_speed, particle_count, skin]
+  controls_in_study: [time_step, compress_time_step, mass_scaling, punch_speed, particle_count, skin]
   controls:
     time_step:
       label: "time step / critical step"
       # the relaxation is a number of steps: scaled by 1/factor, it lasts the same time
-      keys: [[time_step, fraction], [stages, relax, steps]]
-      powers: [1, -1]
-      integer: [false, true]
+      keys: [[time_step, fraction], [stages, relax, steps], [stages, compress, time_step_fraction]]
+      powers: [1, -1, 1]
+      integer: [false, true, false]
       factors: [0.25, 0.5, 1.0, 2.0, 4.0]
       reference: 0.25
+      limit_variable: dt_fraction        # each output's limit as it goes to 0 (fidelity.csv)
+    compress_time_step:
+      label: "time step of the unconfined compression / critical step"
+      # the compression alone: every setting continues its seed's saved compaction
+      keys: [[stages, compress, time_step_fraction]]
+      factors: [0.25, 0.5, 1.0, 2.0]
+      reference: 0.25
+      limit_variable: compress_dt_fraction
     mass_scaling:
       label: "mass scaling of the die compaction"
       keys: [[stages, compact, mass_scaling]]   # unloading keeps it
       factors: [0.01, 0.1, 1.0, 10.0]
       reference: 0.01
+      limit_variable: v_sqrt_s_m_s       # the compaction's inertial number goes as v sqrt(s)
     punch_speed:
       label: "punch speed of the unconfined compression"
       keys: [[stages, compress, velocity]]
       factors: [0.25, 0.5, 1.0, 2.0]
       reference: 0.25
+      limit_variable: strain_rate_per_s  # the compression's inertial number goes as the rate
     particle_count:
       label: "die diameter (particle count ~ D^3)"
       keys: [[die, diameter], [particles, count]]
@@ -185,6 +195,7 @@ stages:
     velocity: 0.2
     final_strain: 0.08
     mass_scaling: 1.0
+    time_step_fraction: 0.2             # as time_step.fraction; its own key for the study
     snapshot_strains: [0.011, 0.0251, 0.0456, 0.0613]   # Figs. 7 and 8
 
 # Fidelity profiles. `threads` is the solver's OpenMP thread count of a run (not a scene key):
