@@ -13,6 +13,7 @@ include: "studies/sweeps.smk"
 include: "studies/fidelity.smk"
 include: "studies/ablation.smk"
 include: "figures/figures.smk"
+include: "studies/reported.smk"
 include: "figures/paper.smk"
 include: "studies/stability.smk"
 
@@ -30,6 +31,7 @@ rule all:
         figure_file(PROFILE, "fig11_sweep_strength.pdf"),
         figure_file(PROFILE, "fig12_accuracy_cost.pdf"),
         figure_file(PROFILE, "fig13_stability_map.pdf"),
+        figure_file(PROFILE, "fig14_ablation.pdf"),
         f"{RESULTS}/{PROFILE}/paper/paper.pdf",
         table_file(PROFILE, "compaction.csv"),
         table_file(PROFILE, "strength.csv"),
@@ -37,3 +39,4 @@ rule all:
         table_file(fidelity_profile(PROFILE), "fidelity.csv"),
         table_file(PROFILE, "profiles.csv"),
         table_file(PROFILE, "stability_map.csv"),
+        table_file(fidelity_profile(PROFILE), "ablation.csv"),

@@ -1,5 +1,11 @@
 """Fig. 3: axial upper-punch pressure against mean packing fraction, loading and unloading.
 
+Marked besides: the stages A-D of case 1 (filled black dots, the run's snapshots) and, as open
+diamonds in the case's colour labelled "He et al. (2015), Table 2", the published consolidation
+pressure of each paper case at its target packing (studies/published.py): drawn for a run whose
+case is a case of Table 2 with the same target packing. The table (CSV) holds them as rows of
+series "published".
+
 Snakemake script (rule fig03), or:
     /usr/bin/python3 figures/fig03_compaction.py OUT.pdf RUN1.h5 [RUN2.h5 ...]
 where a run's case is read from its case<N> directory, else from its position (first = case 1).
@@ -13,7 +19,25 @@ from matplotlib.lines import Line2D
 import style  # noqa: I100 (sets the Agg backend before pyplot is imported anywhere)
 from runs import STAGE_POINTS, Run
 
+if "snakemake" in globals():
+    _HERE = Path(snakemake.scriptdir)  # noqa: F821 (the script runs from a copy elsewhere)
+else:
+    _HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(_HERE.parent / "studies"))
+import published  # noqa: E402 (the paper's values and their source)
+
 MARKED_CASE = "1"  # the paper marks stages A-D on case 1 only
+PUBLISHED_LABEL = "He et al. (2015), Table 2"
+
+
+def published_point(run):
+    """(packing, pressure [MPa]) of Table 2 for the run's case, or None when the case is not a
+    case of Table 2 or its target packing is not the published one."""
+    pub = published.TABLE2.get(str(run.case))
+    target = run.target_packing
+    if pub is None or target is None or abs(float(target) - pub["packing"]) > 1e-9:
+        return None
+    return pub["packing"], pub["pressure_pa"] / 1e6
 
 
 def curves(run):
@@ -48,6 +72,10 @@ def curves(run):
                         }
                     )
                 )
+    point = published_point(run)
+    if point is not None:
+        rows.append(pd.DataFrame({"case": [run.case], "series": ["published"],
+                                  "packing": [point[0]], "pressure_mpa": [point[1]]}))
     return pd.concat(rows, ignore_index=True) if rows else pd.DataFrame()
 
 
@@ -55,6 +83,7 @@ def build_figure(runs):
     """runs: Run objects; returns (figure, table of everything plotted)."""
     fig, ax = style.figure()
     tables = []
+    published_drawn = False
     for run in runs:
         table = curves(run)
         tables.append(table)
@@ -83,12 +112,23 @@ def build_figure(runs):
                     textcoords="offset points",
                     fontsize=7,
                 )
+        pub = table[table["series"] == "published"] if not table.empty else table
+        if not pub.empty:
+            marker = ax.scatter(pub["packing"], pub["pressure_mpa"], s=28, marker="D",
+                                facecolors="none", edgecolors=color, linewidths=1.0, zorder=4,
+                                label=None if published_drawn else PUBLISHED_LABEL)
+            marker.set_gid(f"published:case{run.case}")
+            published_drawn = True
     ax.set_xlabel("mean packing fraction $\\phi$")
     ax.set_ylabel("axial pressure, upper punch [MPa]")
     ax.margins(y=0.08)  # room for the label of point C at the top
     ax.set_ylim(bottom=0)
     handles, labels = ax.get_legend_handles_labels()
     # Line style key once, not per case: solid = loading, dashed = unloading.
+    if published_drawn:  # the published marker in grey: one key for every case's colour
+        k = labels.index(PUBLISHED_LABEL)
+        handles[k] = Line2D([], [], ls="", marker="D", markerfacecolor="none",
+                            markeredgecolor="0.4", markersize=5)
     handles += [Line2D([], [], ls="-", color="0.4"), Line2D([], [], ls="--", color="0.4")]
     labels += ["loading", "unloading"]
     ax.legend(handles, labels, loc="upper left")

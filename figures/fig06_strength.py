@@ -1,12 +1,15 @@
 """Fig. 6: unconfined compression of the bonded compacts of every case.
 
-(a) axial stress against axial strain, one line per case; an open circle marks the peak.
+(a) axial stress against axial strain, one line per case; an open circle marks the peak. A
+dotted vertical line labelled "He et al. (2015): peak at ~4 %" marks the published strain of the
+peak (studies/published.py; gid "published").
 (b) compressive strength (peak axial stress) against the consolidation pressure of the die
 compaction, one point per case, labelled with the case's target packing fraction phi*; a dotted
 guide to the eye joins the cases in order of pressure.
 
-Stress = punch force / (pi D^2/4), strain = punch displacement / compact height at the start of
-the compression (the solver's definitions). The strength and its strain are the solver's peak,
+Stress = punch force / the compact's cross-section at the start of the unconfined compression
+(pi r_c^2, r_c its measured outer radius: figures/bonds.py), strain = punch displacement /
+compact height at the start of the compression. The strength and its strain are the solver's peak,
 tracked at every step; the plotted curve is the stored one (sampled every `output.every` steps),
 whose own maximum is listed beside it in the table (curve_max_mpa) and can be a little lower.
 Consolidation pressure = upper-punch pressure at the end of the die compaction.
@@ -21,6 +24,8 @@ where a run's case is read from its case<N> directory, else from its position (f
 """
 import sys
 
+from pathlib import Path
+
 import numpy as np
 import pandas as pd
 
@@ -29,6 +34,16 @@ from bonds import compression_curve, consolidation_pressure, strength
 from runs import Run
 
 import matplotlib.pyplot as plt  # noqa: E402,I100
+
+if "snakemake" in globals():
+    _HERE = Path(snakemake.scriptdir)  # noqa: F821 (the script runs from a copy elsewhere)
+else:
+    _HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(_HERE.parent / "studies"))
+import published  # noqa: E402 (the paper's values and their source)
+
+PUBLISHED_PEAK_LABEL = (f"He et al. (2015):\npeak at ~{100.0 * published.PEAK_STRAIN:g} % "
+                        "strain")
 
 COLUMNS = ["panel", "case", "target_packing", "consolidation_pressure_mpa", "strength_mpa",
            "strain_at_peak", "curve_max_mpa", "strain", "strain_pct", "stress_mpa"]
@@ -96,11 +111,17 @@ def build_figure(runs):
                             color="0.5", lw=0.8, zorder=1)
         trend.set_gid("trend")
 
+    mark = axa.axvline(100.0 * published.PEAK_STRAIN, ls=":", color="0.3", lw=0.9, zorder=1)
+    mark.set_gid("published")
+    # left of the line, near the top: the curves rise through the peak after it
+    axa.text(100.0 * published.PEAK_STRAIN - 0.1, 0.97, PUBLISHED_PEAK_LABEL,
+             transform=axa.get_xaxis_transform(), fontsize=6, va="top", ha="right", color="0.3",
+             gid="published")
     axa.set_xlabel("axial strain [%]")
     axa.set_ylabel("axial stress [MPa]")
     axa.set_xlim(left=0)
     axa.set_ylim(bottom=0)
-    if axa.get_lines():
+    if any(line.get_gid() != "published" for line in axa.get_lines()):
         axa.legend(loc="lower right")
     axa.text(-0.16, 1.02, "(a)", transform=axa.transAxes, fontweight="bold")
 

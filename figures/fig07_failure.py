@@ -1,19 +1,21 @@
 """Fig. 7: failure pattern of the compact of case 1 in unconfined compression.
 
-One panel per snapshot taken at a prescribed strain (the paper's 1.1, 2.51, 4.56 and 6.13 %;
-those the run holds): the particles whose centre lies in the vertical slab |y| < SLAB_DIAMETERS
-mean particle diameters, drawn as circles of their radius projected onto the x-z plane (the
-slab seen from -y: particles nearer the viewer drawn on top), coloured by their horizontal speed
-v_h = sqrt(vx^2 + vy^2). The colour scale is logarithmic and shared by all panels: from
-SPEED_DECADES decades below the largest drawn speed up to it (slower particles take the lowest
-colour). Log, because the speeds of the failing compact span orders of magnitude: a shear band
-or a spalling side moves at about the punch speed while the intact core barely moves, and a
-linear scale would show only the fastest few particles. The colour bar is under the panels. The
-grey lines are the punch faces. The
-view spans VIEW_RADII die radii either side of the axis; particles of the slab outside it
-(thrown off the compact) are counted in the table (n_outside_view), not shown.
+One panel per snapshot taken at a prescribed strain (the paper's 1.1, 2.51, 4.56 and 6.13 %; those
+the run holds; a panel taken at one of the published stages, studies/published.py, carries its
+letter A-D in its corner, and a note above the panels says so): the particles whose centre lies in
+the vertical slab |y| < SLAB_DIAMETERS mean particle diameters, drawn as circles of their radius
+projected onto the x-z plane (the slab seen from -y: particles nearer the viewer drawn on top),
+coloured by their horizontal speed v_h = sqrt(vx^2 + vy^2). The colour scale is logarithmic and
+shared by all panels: from SPEED_DECADES decades below the largest drawn speed up to it (slower
+particles take the lowest colour). Log, because the speeds of the failing compact span orders of
+magnitude: a shear band or a spalling side moves at about the punch speed while the intact core
+barely moves, and a linear scale would show only the fastest few particles. The colour bar is under
+the panels. The grey lines are the punch faces. The view spans VIEW_RADII die radii either side of
+the axis; particles of the slab outside it (thrown off the compact) are counted in the table
+(n_outside_view), not shown.
 
-Table (CSV), one row per panel: snapshot, strain, n_shown (slab particles), n_outside_view,
+Table (CSV), one row per panel: snapshot, published_stage (A-D, empty if none), strain,
+n_shown (slab particles), n_outside_view,
 median_vh_m_s, max_vh_m_s, slab_half_width_m, punch_velocity_m_s, color_min_m_s,
 color_max_m_s.
 
@@ -21,6 +23,7 @@ Snakemake script (rule fig07), or:
     /usr/bin/python3 figures/fig07_failure.py OUT.pdf RUN_OF_CASE1.h5
 """
 import sys
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -28,10 +31,19 @@ from matplotlib.collections import EllipseCollection
 from matplotlib.colors import LogNorm
 
 import style  # noqa: I100 (sets the Agg backend before pyplot is imported anywhere)
-from bonds import COMPRESS, horizontal_speed, read_snapshot, strain_snapshots
+from bonds import COMPRESS, horizontal_speed, read_snapshot, stage_letters, strain_snapshots
 from runs import single_run_script
 
 import matplotlib.pyplot as plt  # noqa: E402,I100
+
+if "snakemake" in globals():
+    _HERE = Path(snakemake.scriptdir)  # noqa: F821 (the script runs from a copy elsewhere)
+else:
+    _HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(_HERE.parent / "studies"))
+import published  # noqa: E402 (the paper's values and their source)
+
+PUBLISHED_NOTE = published.FAILURE_STAGES_NOTE
 
 SLAB_DIAMETERS = 1.0  # half-thickness of the drawn slab, in mean particle diameters
 SPEED_DECADES = 3.0  # colour range below the largest drawn speed
@@ -66,6 +78,8 @@ def build_figure(run):
     die_radius = 0.5 * float(run.attrs["die_diameter"])
     punch_velocity = float(run.stage_attrs(COMPRESS).get("punch_velocity", np.nan))
     found = panels(run)
+    letters = stage_letters([(label, strain) for label, strain, _ in found],
+                            published.FAILURE_STAGES)
     drawn = []
     for label, strain, snap in found:
         rows, half = slab(snap)
@@ -107,6 +121,9 @@ def build_figure(run):
         ax.set_ylim(bottom - 0.05 * z_max, 1.06 * z_max)
         ax.set_aspect("equal")
         ax.set_title(f"$\\varepsilon$ = {100.0 * strain:.2f} %")
+        if label in letters:
+            ax.text(0.04, 0.97, letters[label], transform=ax.transAxes, fontweight="bold",
+                    va="top", ha="left", gid="published_stage")
         ax.set_xlabel("x [mm]")
         if k == 0:
             ax.set_ylabel("height z [mm]")
@@ -115,6 +132,7 @@ def build_figure(run):
         outside = int(np.sum(np.abs(xz[:, 0]) - 0.5 * d > view))
         rows_out.append({
             "snapshot": label,
+            "published_stage": letters.get(label, ""),
             "strain": strain,
             "n_shown": int(rows.size),
             "n_outside_view": outside,
@@ -125,6 +143,9 @@ def build_figure(run):
             "color_min_m_s": norm.vmin,
             "color_max_m_s": norm.vmax,
         })
+    if letters:
+        fig.text(0.5, 1.0, PUBLISHED_NOTE, ha="center", va="bottom", fontsize=7,
+                 gid="published_note")
     if particles is not None:
         # Horizontal colour bar under the panels, as wide as their (equal-aspect) boxes.
         for a in (axes[0], axes[-1]):
@@ -139,8 +160,8 @@ def build_figure(run):
         ax.set_axis_off()
         ax.text(0.5, 0.5, "no strain snapshots of the compression", ha="center", va="center",
                 transform=ax.transAxes)
-    cols = ["snapshot", "strain", "n_shown", "n_outside_view", "median_vh_m_s", "max_vh_m_s",
-            "slab_half_width_m", "punch_velocity_m_s", "color_min_m_s", "color_max_m_s"]
+    cols = ["snapshot", "published_stage", "strain", "n_shown", "n_outside_view", "median_vh_m_s",
+            "max_vh_m_s", "slab_half_width_m", "punch_velocity_m_s", "color_min_m_s", "color_max_m_s"]
     return fig, pd.DataFrame(rows_out, columns=cols)
 
 

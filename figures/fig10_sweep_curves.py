@@ -7,10 +7,11 @@ marks each point's peak (its compressive strength).
 
 Every point continues the same saved compaction of case 1 (fill, die compaction, unloading,
 relaxation) with its own bonds and unconfined compression. A point's value is read from its run's
-scene (keys bonds.radius_multiplier and bonds.strength unless given otherwise). Stress and strain
-are the solver's (punch force / (pi D^2/4); punch displacement / compact height at the start of the
-compression); the curve is the stored one (every `output.every` steps), the peak the solver's,
-tracked at every step.
+scene (keys bonds.radius_multiplier and bonds.strength unless given otherwise). Stress = punch
+force / the compact's section at the start of the compression (figures/bonds.py: the solver's
+die-area stress times the area ratio), strain = punch displacement / compact height at the start
+of the compression; the curve is the stored one (every `output.every` steps), the peak the
+solver's, tracked at every step.
 
 Table (CSV): one row per stored sample: panel ("a" or "b"), sweep, key, value, strain, strain_pct,
 stress_mpa; then one row per point with the peak (panel, sweep, key, value, strength_mpa,

@@ -8,9 +8,11 @@ squares), which the paper finds hardly changes with lambda.
 The points are the sweeps' runs (each continues the same saved compaction of case 1 with its own
 bonds and unconfined compression); a point's value is read from its run's scene (keys
 bonds.radius_multiplier and bonds.strength unless given otherwise), its strength and peak strain
-are the solver's peak of stress = punch force / (pi D^2/4) against strain = punch displacement /
-compact height at the start of the compression, tracked at every step (compress stage
-attributes `strength`, `strain_at_peak`) -- the same numbers as the sweep tables.
+are the solver's peak, tracked at every step (compress stage attributes `strength`,
+`strain_at_peak`), of stress = punch force / the compact's section at the start of the
+compression (figures/bonds.py: the die-area stress times the area ratio) against strain = punch
+displacement / compact height at the start of the compression -- the same numbers as the sweep
+tables.
 
 Table (CSV): one row per point: panel ("a" or "b"), sweep, key, value, value_plotted (the value
 in the axis unit: lambda, or sigma_b in MPa), strength_mpa, strain_at_peak, strain_at_peak_pct.

@@ -13,6 +13,7 @@ PAPER_FIGURES = [
     "fig11_sweep_strength",
     "fig12_accuracy_cost",
     "fig13_stability_map",
+    "fig14_ablation",
 ]
 # The LaTeX inputs paper/make_tables.py writes from the runs (paper/make_tables.py GENERATED).
 PAPER_GENERATED = [
@@ -25,6 +26,10 @@ PAPER_GENERATED = [
     "table_accuracy.tex",
     "fidelity_numbers.tex",
     "table_profiles.tex",
+    "table_reported.tex",
+    "reported_numbers.tex",
+    "table_ablation.tex",
+    "ablation_numbers.tex",
 ]
 
 
@@ -129,6 +134,37 @@ rule paper_fidelity_tables:
         "../envs/python.yaml"
     script:
         "../paper/make_fidelity_tables.py"
+
+
+# The time-step ablation's table and numbers, from the study's profile's tables/ablation.csv.
+rule paper_ablation_table:
+    input:
+        table=lambda wc: table_file(fidelity_profile(wc.profile), "ablation.csv"),
+    output:
+        table=f"{RESULTS}/{{profile}}/paper/generated/table_ablation.tex",
+        numbers=f"{RESULTS}/{{profile}}/paper/generated/ablation_numbers.tex",
+    log:
+        f"{RESULTS}/{{profile}}/paper/generated/make_ablation_table.log",
+    conda:
+        "../envs/python.yaml"
+    script:
+        "../paper/make_ablation_table.py"
+
+
+# The reproduced-vs-reported table and its numbers, from tables/reported.csv (rule reported_table,
+# studies/reported.smk).
+rule paper_reported_table:
+    input:
+        reported=f"{RESULTS}/{{profile}}/tables/reported.csv",
+    output:
+        table=f"{RESULTS}/{{profile}}/paper/generated/table_reported.tex",
+        numbers=f"{RESULTS}/{{profile}}/paper/generated/reported_numbers.tex",
+    log:
+        f"{RESULTS}/{{profile}}/paper/generated/make_reported_table.log",
+    conda:
+        "../envs/python.yaml"
+    script:
+        "../paper/make_reported_table.py"
 
 
 # The paper: paper/paper.tex built by latexmk/pdflatex with the generated inputs and the figures

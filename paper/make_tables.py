@@ -55,6 +55,7 @@ else:
 sys.path.insert(0, str(_HERE.parent / "figures"))
 sys.path.insert(0, str(_HERE.parent / "studies"))
 
+from bonds import STRESS_DEFINITION  # noqa: E402
 from runs import Run  # noqa: E402
 import summarise_compaction  # noqa: E402
 import summarise_strength  # noqa: E402
@@ -486,7 +487,10 @@ def build(outdir, profile, case_paths, sweeps=(), reference=None):
     m.add("TimeStepCompress", fmt(float(pattrs.get("dt", float("nan")))), "s")
     # The solver's own definitions (run and stage attributes), quoted verbatim.
     m.add("PackingDefinition", tex_escape(first_run.attrs.get("packing_definition", "--")))
-    m.add("StressDefinition", tex_escape(pattrs.get("stress_definition", "--")))
+    # The stress of every figure and table is the study's (figures/bonds.py); the solver's own
+    # stress (its time series, its `strength` attribute) is over the die area.
+    m.add("StressDefinition", tex_escape(STRESS_DEFINITION))
+    m.add("SolverStressDefinition", tex_escape(pattrs.get("stress_definition", "--")))
     m.add("StrainDefinition", tex_escape(pattrs.get("strain_definition", "--")))
     m.add("SolverVersion", tex_escape(first_run.attrs.get("solver_version", "--")))
     m.add("GitRevision", tex_escape(first_run.attrs.get("git_revision", "--")))
@@ -501,7 +505,14 @@ def build(outdir, profile, case_paths, sweeps=(), reference=None):
         m.add(f"{n}PackingBonded", fmt(r["packing_bonded"]))
         m.add(f"{n}ConsolidationPressureMPa", fmt(r["consolidation_pressure_pa"] / 1e6))
         m.add(f"{n}PunchForceN", fmt(r["upper_punch_force_n"]))
-        m.add(f"{n}StrengthMPa", fmt(r["strength_pa"] / 1e6), "compress stage attribute strength")
+        m.add(f"{n}StrengthMPa", fmt(r["strength_pa"] / 1e6),
+              "peak punch force / the compact's section at the start of the compression")
+        m.add(f"{n}StrengthDieAreaMPa", fmt(r["strength_die_area_pa"] / 1e6),
+              "peak punch force / (pi D^2/4): compress stage attribute strength")
+        m.add(f"{n}StrengthAreaRatio", fmt(r["area_ratio"]),
+              "strength over the compact's section / over the die area")
+        m.add(f"{n}CompactRadiusUM", fmt(r["compact_radius_m"] * 1e6),
+              "the compact's outer radius at the start of the compression, micrometres")
         m.add(f"{n}PeakStrainPct", fmt_pct(r["strain_at_peak"]))
         m.add(f"{n}BondsCreated", fmt_int(r["bonds_created"]))
         m.add(f"{n}BondsPerParticle", fmt(r["bonds_per_particle"]))
@@ -528,6 +539,9 @@ def build(outdir, profile, case_paths, sweeps=(), reference=None):
     m.add("CaseStrengthMaxMPa", fmt(max(strengths) / 1e6))
     m.add("CasePressureMinMPa", fmt(min(pressures) / 1e6))
     m.add("CasePressureMaxMPa", fmt(max(pressures) / 1e6))
+    ratios = [r["area_ratio"] for r in rows]
+    m.add("StrengthAreaRatioMin", fmt(min(ratios)), "strength_pa / strength_die_area_pa, cases")
+    m.add("StrengthAreaRatioMax", fmt(max(ratios)))
 
     # Sweeps.
     sweep_tables, entries_sweeps = [], []

@@ -27,6 +27,7 @@ Snakemake script (rule compaction_table), or:
     /usr/bin/python3 studies/summarise_compaction.py OUT.csv RUN1.h5 [RUN2.h5 ...]
 where a run's case is read from its case<N> directory, else from its position (first = case 1).
 """
+import os
 import sys
 from pathlib import Path
 
@@ -91,7 +92,9 @@ def write(out_csv, runs, row=summarise):
     out = Path(out_csv)
     out.parent.mkdir(parents=True, exist_ok=True)
     t = table(runs, row)
-    t.to_csv(out, index=False, float_format="%.6g")
+    tmp = out.with_name(out.name + ".tmp")  # renamed when complete
+    t.to_csv(tmp, index=False, float_format="%.6g")
+    os.replace(tmp, out)
     return out, t
 
 

@@ -5,9 +5,22 @@ Columns, one row per case:
   consolidation_pressure_pa          upper-punch pressure at the end of the die compaction
   packing_bonded                     mean packing (punch gap, die area) when the bonds were made
   bonds_created, bonds_per_particle  from the bond stage; radius_reading, bond_radius_mean_m
-  strength_pa, strain_at_peak        peak of stress = punch force / (pi D^2/4) against
-                                     strain = punch displacement / initial compact height,
-                                     tracked at every step (compress stage attributes)
+  strength_pa, strain_at_peak        peak of stress = punch force / the compact's initial
+                                     cross-section against strain = punch displacement /
+                                     initial compact height, tracked at every step (the study's
+                                     definition, STUDY.md; figures/bonds.py strength())
+  strength_die_area_pa               the same peak over the die area pi D^2/4 (the solver's
+                                     compress stage attribute `strength`)
+  compact_radius_m                   the compact's radius at the start of the compression: D/2
+                                     times its radial spring-back (figures/bonds.py
+                                     compact_radius(): 90th percentile of the centres' distance
+                                     from the axis, at the start of the compression over in the
+                                     die); compact_reach_m: the solver's largest reach
+                                     (compress stage attribute compact_radius), for reference
+  cross_section_compact_m2, cross_section_die_m2
+                                     pi compact_radius^2 and pi D^2/4
+  area_ratio                         cross_section_die_m2 / cross_section_compact_m2 =
+                                     strength_pa / strength_die_area_pa
   broken_tension_at_peak, broken_shear_at_peak
                                      bonds broken up to the peak strain, by mode
   broken_fraction_at_peak            (tension + shear) / bonds_created at the peak
@@ -21,6 +34,7 @@ Snakemake script (rule strength_table), or:
     /usr/bin/python3 studies/summarise_strength.py OUT.csv RUN1.h5 [RUN2.h5 ...]
 where a run's case is read from its case<N> directory, else from its position (first = case 1).
 """
+import math
 import sys
 from pathlib import Path
 
@@ -36,6 +50,7 @@ sys.path.insert(0, str(_HERE.parent / "figures"))
 sys.path.insert(0, str(_HERE))
 
 import summarise_compaction  # noqa: E402 (its per-case table plumbing)
+from bonds import area_ratio, compact_radius, strength  # noqa: E402
 from runs import _text  # noqa: E402
 
 
@@ -57,7 +72,8 @@ def summarise(run):
     attrs = run.stage_attrs("compress")
     bond_attrs, breaks = _breaks(run.path)
     created = float(bond_attrs["created"])
-    peak = float(attrs["strain_at_peak"])
+    ratio = area_ratio(run)  # raises, naming the file, when the compact's section is unknown
+    strength_pa, peak = strength(run)
     upto = breaks[breaks["strain"] <= peak]
     t_peak, s_peak = int((upto["mode"] == 1).sum()), int((upto["mode"] == 2).sum())
     t_end, s_end = int((breaks["mode"] == 1).sum()), int((breaks["mode"] == 2).sum())
@@ -71,8 +87,14 @@ def summarise(run):
         "bonds_per_particle": float(bond_attrs["bonds_per_particle"]),
         "radius_reading": bond_attrs["radius_reading"],
         "bond_radius_mean_m": float(bond_attrs["radius_mean"]),
-        "strength_pa": float(attrs["strength"]),
+        "strength_pa": strength_pa,
         "strain_at_peak": peak,
+        "strength_die_area_pa": float(attrs["strength"]),
+        "compact_radius_m": compact_radius(run)[0],
+        "compact_reach_m": float(attrs["compact_radius"]),
+        "cross_section_compact_m2": math.pi * compact_radius(run)[0] ** 2,
+        "cross_section_die_m2": float(attrs["cross_section"]),
+        "area_ratio": ratio,
         "broken_tension_at_peak": t_peak,
         "broken_shear_at_peak": s_peak,
         "broken_fraction_at_peak": (t_peak + s_peak) / created if created else np.nan,

@@ -8,6 +8,7 @@ Snakemake script (rule sweep_table), or:
     /usr/bin/python3 studies/summarise_sweep.py OUT.csv SWEEP KEY RUN1.h5 [RUN2.h5 ...]
 where each run's value is read from its scene at KEY.
 """
+import os
 import sys
 from pathlib import Path
 
@@ -53,7 +54,9 @@ def write(out_csv, sweep, key, paths):
     out = Path(out_csv)
     out.parent.mkdir(parents=True, exist_ok=True)
     t = table(sweep, key, paths)
-    t.to_csv(out, index=False, float_format="%.6g")
+    tmp = out.with_name(out.name + ".tmp")  # renamed when complete
+    t.to_csv(tmp, index=False, float_format="%.6g")
+    os.replace(tmp, out)
     return out, t
 
 

@@ -76,7 +76,9 @@ def test_tables_pool_seeds_per_variant(study):
         ("paper", 0.5), ("paper", 1.0), ("rolling_step_cap", 0.5), ("rolling_step_cap", 1.0)]
     assert (t["n_seeds"] == 2).all()
     for x in OUTPUTS:
-        assert np.isfinite(t[x]).all() and np.isfinite(t[f"{x}_limit"]).all()
+        assert np.isfinite(t[x]).all()
+        # a limit wherever the fit converges (two steps only: a significant slope gives none)
+        assert (np.isfinite(t[f"{x}_limit"]) == t[f"{x}_converging"].astype(bool)).all()
         finest = t[t["factor"] == 0.5]
         assert (finest[f"{x}_change"] == 0).all()
     # the change is the seed-mean difference from the variant's finest step, relative to it

@@ -67,3 +67,23 @@ def test_marks_stage_points_of_case_1(tiny_run):
 def test_other_cases_carry_no_stage_points(tiny_run):
     _, table = fig03_compaction.build_figure([Run(tiny_run, case="2")])
     assert not set(table["series"]) & set(STAGE_POINTS)
+
+
+def test_marks_the_published_pressure_at_the_target(tiny_run):
+    """Table 2 of He et al. (2015) at the case's target packing, for a case of Table 2 with the
+    published target only (the tiny scene's 0.702 is case 1's)."""
+    sys.path.insert(0, str(REPO / "studies"))
+    import published  # noqa: PLC0415
+
+    fig, table = fig03_compaction.build_figure([Run(tiny_run, case="1")])
+    row = table[table["series"] == "published"]
+    assert len(row) == 1
+    assert row["packing"].iloc[0] == published.TABLE2["1"]["packing"]
+    assert row["pressure_mpa"].iloc[0] == pytest.approx(published.TABLE2["1"]["pressure_pa"] / 1e6)
+    (marker,) = [c for c in fig.axes[0].collections if str(c.get_gid()).startswith("published")]
+    np.testing.assert_allclose(marker.get_offsets()[0], [0.702, 31.60])
+    legend = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+    assert "He et al. (2015), Table 2" in legend
+    # case 2's published target is 0.678, not the run's 0.702: nothing marked
+    _, table = fig03_compaction.build_figure([Run(tiny_run, case="2")])
+    assert "published" not in set(table["series"])

@@ -46,10 +46,22 @@ def raw(tiny_bonded_run):
                 "broken_bonds": s["broken_bonds"][()],
                 "intact": len(f[f"bonds/{label}/i"]),
             }
+        # The study's stress: over the compact's section at the start of the compression, D/2
+        # times the radial spring-back (90th percentile of the centres' distance from the axis,
+        # at bond_end over compact_end); the solver's column and attribute are over the die area.
+        def q90(snap):
+            x = f[f"snapshots/{snap}/position"][()]
+            return float(np.quantile(np.hypot(x[:, 0], x[:, 1]), 0.9))
+
+        spring_back = q90("bond_end") / q90("compact_end")
+        ratio = 1.0 / spring_back**2
         return {
             "strain": comp["strain"][()],
-            "stress": comp["stress"][()],
-            "strength": float(comp.attrs["strength"]),
+            "stress": comp["stress"][()] * ratio,
+            "strength": float(comp.attrs["strength"]) * ratio,
+            "area_ratio": ratio,
+            "compact_radius": 0.5 * float(f.attrs["die_diameter"]) * spring_back,
+            "compact_reach": float(comp.attrs["compact_radius"]),
             "strain_at_peak": float(comp.attrs["strain_at_peak"]),
             "compress_attrs": dict(comp.attrs),
             "consolidation": float(f["timeseries/compact/pressure_top"][-1]),
@@ -88,7 +100,7 @@ def test_fig06_curve_and_strength(tiny_bonded_run, raw):
     assert "consolidation pressure [MPa]" == axb.get_xlabel()
     assert "strength [MPa]" in axb.get_ylabel()
 
-    (curve,) = axa.get_lines()
+    (curve,) = [line for line in axa.get_lines() if line.get_gid() != "published"]
     np.testing.assert_allclose(curve.get_xdata(), 100.0 * raw["strain"], rtol=1e-12, atol=0)
     np.testing.assert_allclose(curve.get_ydata(), raw["stress"] / 1e6, rtol=1e-12, atol=0)
     assert f"{TINY_TARGET:.3f}" in axa.get_legend().get_texts()[0].get_text()
@@ -120,11 +132,64 @@ def test_fig06_one_line_and_point_per_case(tiny_bonded_run):
     runs = [Run(tiny_bonded_run, case="1"), Run(tiny_bonded_run, case="2")]
     fig, table = fig06_strength.build_figure(runs)
     axa, axb = fig.axes
-    assert [line.get_gid() for line in axa.get_lines()] == ["case1", "case2"]
-    assert len({line.get_color() for line in axa.get_lines()}) == 2
+    lines = [line for line in axa.get_lines() if line.get_gid() != "published"]
+    assert [line.get_gid() for line in lines] == ["case1", "case2"]
+    assert len({line.get_color() for line in lines}) == 2
     points = [line for line in axb.get_lines() if line.get_gid() in ("case1", "case2")]
     assert len(points) == 2 and all(len(p.get_xdata()) == 1 for p in points)
     assert list(table.loc[table["panel"] == "b", "case"]) == ["1", "2"]
+
+
+def test_stress_is_over_the_compacts_section(tiny_bonded_run, raw):
+    """The study's stress is over the compact's section, D/2 times its radial spring-back
+    measured on the 90th percentile of the centres' distance from the axis: the solver's
+    stress times the area ratio; the strength table has both. (The tiny compact has no liquid
+    bridges: particles roll off its side when the die is removed and reach far beyond it, which
+    must not set the section.)"""
+    with h5py.File(tiny_bonded_run, "r") as f:
+        die_d = float(f.attrs["die_diameter"])
+        solver_strength = float(f["timeseries/compress"].attrs["strength"])
+    assert raw["area_ratio"] == pytest.approx((0.5 * die_d / raw["compact_radius"]) ** 2,
+                                              rel=1e-9)
+    assert 0.5 < raw["area_ratio"] < 1.25  # no bridges: the bulk spreads (~0.73 here)
+    assert raw["compact_reach"] > raw["compact_radius"]  # the outermost particle, not the section
+    sys.path.insert(0, str(REPO / "studies"))
+    import summarise_strength  # noqa: PLC0415
+
+    row = summarise_strength.summarise(Run(tiny_bonded_run, case="1"))
+    assert row["strength_pa"] == pytest.approx(raw["strength"], rel=1e-12)
+    assert row["strength_die_area_pa"] == pytest.approx(solver_strength, rel=1e-12)
+    assert row["area_ratio"] == pytest.approx(raw["area_ratio"], rel=1e-12)
+    assert row["compact_radius_m"] == pytest.approx(raw["compact_radius"], rel=1e-12)
+    assert row["compact_reach_m"] == pytest.approx(raw["compact_reach"], rel=1e-12)
+
+
+def test_stress_of_a_run_without_the_compacts_section_is_refused(tiny_bonded_run, tmp_path):
+    bonds = __import__("bonds")
+    dst = tmp_path / "run.h5"
+    shutil.copy(tiny_bonded_run, dst)
+    with h5py.File(dst, "r+") as f:
+        del f["snapshots/bond_end"]
+    with pytest.raises(ValueError, match="no snapshot 'bond_end'"):
+        bonds.strength(Run(dst, case="1"))
+
+
+def test_published_marks(tiny_bonded_run):
+    """Fig. 6a marks the published peak strain (~4 %), Figs. 7-8 the published stages A-D
+    (the tiny run holds the first three)."""
+    fig, _ = fig06_strength.build_figure([Run(tiny_bonded_run, case="1")])
+    (mark,) = [line for line in fig.axes[0].get_lines() if line.get_gid() == "published"]
+    assert list(mark.get_xdata()) == [4.0, 4.0]
+    assert any("He et al. (2015)" in t.get_text() for t in fig.axes[0].texts)
+    fig, table = fig07_failure.build_figure(Run(tiny_bonded_run, case="1"))
+    assert list(table["published_stage"]) == ["A", "B", "C"]
+    assert sorted(t.get_text() for ax in fig.axes for t in ax.texts
+                  if t.get_gid() == "published_stage") == ["A", "B", "C"]
+    assert any("He et al. (2015)" in t.get_text() for t in fig.texts)
+    fig, table = fig08_broken_bonds.build_figure(Run(tiny_bonded_run, case="1"))
+    assert list(table["published_stage"]) == ["A", "B", "C"]
+    assert [t.get_text() for t in fig.axes[0].texts if t.get_gid() == "published_stage"] == [
+        "A", "B", "C"]
 
 
 def test_fig07_colours_are_horizontal_speeds(tiny_bonded_run, raw):

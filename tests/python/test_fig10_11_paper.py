@@ -69,10 +69,17 @@ def results(tmp_path_factory):
 def _raw(path):
     with h5py.File(path, "r") as f:
         comp = f["timeseries/compress"]
+        # the study's stress: over the compact's section, not the die's (the solver's): the
+        # radial spring-back of the 90th percentile of the centres' distance from the axis
+        def q90(snap):
+            x = f[f"snapshots/{snap}/position"][()]
+            return float(np.quantile(np.hypot(x[:, 0], x[:, 1]), 0.9))
+
+        ratio = (q90("compact_end") / q90("bond_end")) ** 2
         return {
             "strain": comp["strain"][()],
-            "stress": comp["stress"][()],
-            "strength": float(comp.attrs["strength"]),
+            "stress": comp["stress"][()] * ratio,
+            "strength": float(comp.attrs["strength"]) * ratio,
             "strain_at_peak": float(comp.attrs["strain_at_peak"]),
             "lambda": float(f["bonds"].attrs["radius_multiplier"]),
             "sigma_b": float(f["bonds"].attrs["strength"]),
