@@ -27,12 +27,17 @@ def snakemake(*args, timeout=1800):
 
 FIGURES = ["fig03_compaction", "fig04_density", "fig05_forces", "fig06_strength",
            "fig07_failure", "fig08_broken_bonds", "fig09_bond_angles", "fig10_sweep_curves",
-           "fig11_sweep_strength", "fig12_accuracy_cost", "fig13_stability_map"]
-# The end-to-end run keeps the accuracy-cost study and the stability map small: one control with
-# one other setting and one seed (its factor-1 run is case 1's run), the map's corner cases.
+           "fig11_sweep_strength", "fig12_accuracy_cost", "fig13_stability_map",
+           "fig14_ablation"]
+# The end-to-end run keeps the accuracy-cost study, the ablation and the stability map small: one
+# control with one other setting and one seed (its factor-1 run is case 1's run), the ablation's
+# rolling cap at the same two steps (the paper variant is that control's runs), the map's corner
+# cases.
 SMALL_STUDIES = {
     "fidelity": {"seeds": [1], "controls_in_study": ["time_step"],
                  "controls": {"time_step": {"factors": [1.0, 2.0], "reference": 1.0}}},
+    "ablation": {"factors": [1.0, 2.0], "seeds": [1],
+                 "variants_in_study": ["paper", "rolling_step_cap"]},
     "stability_map": {"quick": True},
 }
 TABLE_COLUMNS = [
