@@ -141,7 +141,8 @@ def test_smoke_profile_end_to_end(dem, tmp_path):
     assert runtimes.count("fill (seed1)") == 1, runtimes
     assert runtimes.count("compaction (case1, seed1)") == 1, runtimes
 
-    # Up to date; a change to one figure script reruns that figure and the paper, nothing else.
+    # Up to date; a change to one figure script reruns that figure and what reads it (the paper;
+    # for Fig. 8 also the reproduced-vs-reported table, which reads its stages), nothing else.
     again = snakemake("-n", *cfg, "--config", "profile=smoke", f"results={tmp_path}", timeout=300)
     assert again.returncode == 0 and "Nothing to be done" in again.stdout + again.stderr, again.stderr
     script = REPO / "figures" / "fig08_broken_bonds.py"
@@ -155,7 +156,7 @@ def test_smoke_profile_end_to_end(dem, tmp_path):
     assert edited.returncode == 0, edited.stderr
     rules = {line.split()[1].rstrip(":") for line in edited.stdout.splitlines()
              if line.startswith(("rule ", "localrule "))}
-    assert rules - {"all"} == {"fig08", "paper"}, rules
+    assert rules - {"all"} == {"fig08", "reported_table", "paper_reported_table", "paper"}, rules
 
 
 def test_added_case_row_yields_new_targets(tmp_path):
