@@ -201,28 +201,8 @@ stages:
 # Fidelity profiles. `threads` is the solver's OpenMP thread count of a run (not a scene key):
 # a 300-particle run is no faster on 2 threads, and on a loaded 2-core machine 2 spinning threads
 # ran it 40x slower than 1 thread (measured), so smoke runs single-threaded, two cases at a time.
-#
-# Punch speed and quasi-static compaction (measured on the smoke bed: 300 particles, D = 0.35 mm,
-# full physics, one settled fill recompacted to 0.702 with other speeds). Mass scaling s is
-# time stretched by sqrt(s), so only v sqrt(s) matters: (v, s) = (5e-4, 1e+6) and (5e-5, 1e+8)
-# gave the same curve. At the target packing (0.702):
-#     v sqrt(s) [m/s]   steps    inertial number   kinetic/elastic energy   p at target [MPa]
-#     5                   7.0e+3   8.4e-3            2.4e-2                   37.3
-#     1.6 (smoke)        2.2e+4   2.7e-3            2.1e-3                   36.1 (*)
-#     0.5                 7.0e+4   9.0e-4            2.3e-4                   32.5, 33.4
-#     0.1                 3.5e+5   1.8e-4            9.6e-6                   32.2
-#     0.05                7.0e+5   8.8e-5            2.4e-6                   34.3
-# (*) the smoke pipeline's own fill and a later solver build; the other rows share one fill.
-# So the pressure has converged (to the +-3 % scatter between runs) by v sqrt(s) = 0.5, where
-# I ~ 1e-3; v sqrt(s) = 5 overshoots it by ~12 %, smoke's 1.6 by up to ~9 %. Both ratios are
-# far larger in the first, nearly stress-free part of the travel through a loose bed (p ~ kPa,
-# I ~ p^-1/2): their maxima after 10 % of the travel were I = 0.1 (energy ratio 20-40) at
-# v sqrt(s) >= 0.5, 0.01 (1.5) at 0.1 and 0.005 (0.4) at 0.05. Steps grow as 1/(v sqrt(s)).
-# At the same v sqrt(s), I scales as 1/(compact height), which preview (0.83 mm at 0.702) and paper
-# (1.5 mm) multiply by 0.44 and 0.24 against smoke (0.36 mm): the preview and paper numbers
-# below are that extrapolation, not measured runs. One check of it: 2000 particles, D = 0.6 mm
-# (compact 0.79 mm high), smoke's fill and speed: I = 1.3e-3 at the target (1.2e-3 predicted),
-# energy ratio 3.4e-3, p = 30.4 MPa; 4.2e+4 compaction steps, 140 s on one thread.
+# Why only v sqrt(s) of the die compaction matters, and the inertial numbers each profile reaches:
+# docs/accuracy-cost.md ("Quasi-static die compaction").
 profiles:
   smoke:
     # Tests and CI: the whole pipeline (3 cases, figures, table) in about a minute on 2 cores.
