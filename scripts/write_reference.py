@@ -5,7 +5,7 @@ solver's version line, the CPU's model name from lscpu, the date, and the run ti
 hold). Paths in the tables (started_from_state) are written relative to the result directory.
 
 Regenerate the smoke reference with one command (rule reference_tables, studies/reported.smk):
-    snakemake -j2 reference --forcerun reference_tables --config profile=smoke results=/tmp/ref
+    snakemake -j2 reference --forcerun reference_tables --config profile=smoke results=results/reference-run
 
 or, from tables already made:
     /usr/bin/python3 scripts/write_reference.py RESULTS/<profile> docs/reference/<profile>

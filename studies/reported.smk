@@ -31,7 +31,7 @@ REFERENCE_FIGURES = ["fig03_compaction", "fig06_strength", "fig10_sweep_curves",
 
 # The reference of a profile: its case and sweep tables and a provenance file, written into the
 # repository (docs/reference/<profile>/). Regenerate it with
-#     snakemake -j2 reference --forcerun reference_tables --config profile=smoke results=/tmp/ref
+#     snakemake -j2 reference --forcerun reference_tables --config profile=smoke results=results/reference-run
 # (--forcerun: the committed files may look newer than a fresh run's tables).
 rule reference_tables:
     input:
