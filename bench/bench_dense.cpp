@@ -65,7 +65,7 @@ struct LeanHertzMindlin {
 
 }  // namespace
 
-// The same lane form as the composed law's (contact/lanes_hertz_mindlin.hpp): the rows compare
+// The same lane form as the composed law's (contact/lane_laws.hpp): the rows compare
 // the composition, not one kernel against another.
 template <>
 struct dem::LaneKernel<LeanHertzMindlin>
@@ -151,7 +151,7 @@ int main(int argc, char** argv) {
   long warm = 2000, steps = 15000;
   int repeat = 2;
   std::vector<int> thread_counts{1, 2};
-  bool full_only = false;
+  bool full_only = false, paper_only = false;
   std::string tangential = "mindlin_deresiewicz";
   app.add_option("--packing", packing, "id x y z d file");
   app.add_option("--warmup", warm, "untimed steps");
@@ -159,6 +159,7 @@ int main(int argc, char** argv) {
   app.add_option("--repeat", repeat, "runs per row; the best is reported");
   app.add_option("--threads", thread_counts, "thread counts of the rows");
   app.add_flag("--full-only", full_only, "only the full build's Hertz-Mindlin rows");
+  app.add_flag("--paper-only", paper_only, "only the paper physics rows");
   app.add_option("--tangential", tangential,
                  "tangential law of the full build's rows (mindlin_incremental: a law without a "
                  "lane form, through the scalar loop)")
@@ -178,6 +179,7 @@ int main(int argc, char** argv) {
       scene_text(std::filesystem::absolute(packing).string(), "", true), "bench-paper");
   for (Row row : {Row::kFull, Row::kLean, Row::kPaper}) {
     if (row != Row::kFull && full_only) continue;
+    if (row != Row::kPaper && paper_only) continue;
     if (row == Row::kLean && tangential != "mindlin_deresiewicz") continue;  // other physics
     const bool lean = row == Row::kLean;
     for (int th : thread_counts) {

@@ -15,7 +15,7 @@
 
 #include "bonds/parallel_bond.hpp"
 #include "contact/contact_law.hpp"
-#include "contact/lanes_hertz_mindlin.hpp"
+#include "contact/lane_laws.hpp"
 #include "core/system.hpp"
 #include "geometry/contact_geometry.hpp"
 #include "integrate/kick.hpp"
@@ -438,6 +438,9 @@ class Engine final : public EngineBase {
     const Particles& p = s.p;
     const std::size_t np = list_.size();
     if constexpr (Law::kReachesBeyondContact) {
+      if constexpr (BridgeLaneKernel<Law>::kAvailable) {
+        if (simd::lanes() && BridgeLaneKernel<Law>::usable(pp_)) return bridge_lane_pass(s, dt);
+      }
 #pragma omp parallel for schedule(dynamic, 1024)
       for (std::size_t k = 0; k < np; ++k) {
         if (touching(p, k))
@@ -536,6 +539,45 @@ class Engine final : public EngineBase {
       }
     }
   }
+
+  /// The pair pass of a law with bridges in lanes: dynamic chunks of kBridgeChunk listed pairs,
+  /// each swept (touching / apart but active), its touching pairs through the lane kernel in
+  /// full batches and the rest through the scalar law, its apart ones through apart_pair. Each
+  /// pair writes its own slot: neither the chunks nor the threads change a bit.
+  void bridge_lane_pass(System& s, Real dt) {
+    const Particles& p = s.p;
+    const std::size_t np = list_.size();
+    const std::size_t nthreads = std::size_t(omp_get_max_threads());
+    if (touching_.size() < nthreads) touching_.resize(nthreads);
+    if (deferred_.size() < nthreads) deferred_.resize(nthreads);
+    const simd::ParticleArrays pa = arrays(s.p);
+    const simd::PairArrays pl{list_.i.data(), list_.j.data(), list_.rsum.data(), list_.m_star.data()};
+    const simd::PaperParams kp = BridgeLaneKernel<Law>::params(pp_);
+    const simd::PaperLayout layout = BridgeLaneKernel<Law>::layout();
+    const simd::PaperState ps{reinterpret_cast<double*>(hist_.data()), reinterpret_cast<double*>(fpair_.data()),
+                              reinterpret_cast<double*>(arm_.data()), reinterpret_cast<double*>(mi_.data()),
+                              reinterpret_cast<double*>(mj_.data()), active_.data()};
+    const std::size_t chunks = (np + kBridgeChunk - 1) / kBridgeChunk;
+#pragma omp parallel
+    {
+      const std::size_t t = std::size_t(omp_get_thread_num());
+      const simd::Touching tb = touching_[t].fit(kBridgeChunk);
+      std::vector<Index>& apart = deferred_[t];
+      apart.resize(kBridgeChunk + simd::kMaxWidth);  // the sweep writes a batch past the last
+#pragma omp for schedule(dynamic, 1)
+      for (std::size_t c = 0; c < chunks; ++c) {
+        const std::size_t k0 = c * kBridgeChunk, k1 = std::min(np, k0 + kBridgeChunk);
+        std::size_t n_apart = 0;
+        const std::size_t n_touch = simd::sweep_bridged(k0, k1, pa.x, pl, active_.data(), tb, 0, apart.data(), n_apart);
+        std::size_t q = simd::paper_pairs(tb, 0, n_touch, pa, kp, layout, ps, dt);
+        for (; q < n_touch; ++q) contact_pair(p, std::size_t(tb.k[q]), dt);
+        for (std::size_t a = 0; a < n_apart; ++a) apart_pair(p, std::size_t(apart[a]));
+      }
+    }
+  }
+
+  /// Listed pairs per chunk of the bridge laws' lane pass (as the scalar pass's dynamic chunks).
+  static constexpr std::size_t kBridgeChunk = 1024;
 
   /// Pairs per chunk of the fused pair pass + gather (~100 kB of pair forces and lever arms):
   /// 1,024, 2,048 and 4,096 measured within noise of each other on the dense benchmark.
@@ -843,7 +885,7 @@ class Engine final : public EngineBase {
       n += simd::kMaxWidth;
       if (k.size() < n) {
         k.resize(n);
-        if constexpr (LaneKernel<Law>::kAvailable) {
+        if constexpr (LaneKernel<Law>::kAvailable || BridgeLaneKernel<Law>::kAvailable) {
           i.resize(n);
           j.resize(n);
           dx.resize(n);
@@ -855,7 +897,7 @@ class Engine final : public EngineBase {
     }
   };
   std::vector<TouchBuf> touching_;  // per thread: the touching pairs of its block
-  std::vector<std::vector<Index>> deferred_;  // per thread: particles gathered after the barrier  // per thread: touching pairs of its block
+  std::vector<std::vector<Index>> deferred_;  // per thread: particles gathered after the barrier, or (bridge laws in lanes) pairs apart but active
 };
 
 }  // namespace dem

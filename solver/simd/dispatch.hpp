@@ -108,6 +108,45 @@ std::size_t hertz_mindlin_die(const Index* cand, std::size_t q0, std::size_t q1,
                               std::uint8_t* act, double* wall_f, std::uint8_t* wall_touch,
                               WallLoadSums& acc, double dt);
 
+/// The paper's law between particles (Thornton-Ning, Mindlin in the paper's form, constant-torque
+/// rolling with its spring, pendular bridge) as the lane kernels read it.
+struct PaperParams {
+  double e_star, p_y, c_y, k_fy;        // NormalThorntonNing
+  double mu, g_star;                    // TangentialMindlinPaper
+  double mu_r, kappa;                   // RollingConstantTorque, spring form
+  double gamma_cos, theta, phi, s_min;  // CapillaryPendular, particle-particle
+};
+
+/// Where the fields of a pair's history lie, in doubles from the pair's start; stride doubles
+/// a pair. The engine takes them from the law's History, so the kernels need not know it.
+struct PaperLayout {
+  std::ptrdiff_t stride, delta_max, f_max, r_p, delta_p, xi, mi, mj, volume, s_rup;
+};
+
+/// The per-pair state of the paper's law: the histories, the pair force on i, its lever arm,
+/// the rolling moments on i and j, and the contact flag.
+struct PaperState {
+  double* hist;
+  double* f;
+  double* arm;
+  double* mi;
+  double* mj;
+  std::uint8_t* active;
+};
+
+/// The first sweep of a law with bridges over the listed pairs [k0, k1): appends the touching
+/// ones to out from slot n_touch on (returns the new count) and those apart but active (a bridge
+/// may hold them) to apart from slot n_apart on; it changes no state.
+std::size_t sweep_bridged(std::size_t k0, std::size_t k1, const double* x, const PairArrays& list,
+                          const std::uint8_t* active, const Touching& out, std::size_t n_touch, Index* apart,
+                          std::size_t& n_apart);
+
+/// The paper's law on the touching pairs t[q0, q1) in full batches of the target's width;
+/// returns where it stopped (the rest, fewer than a batch, is the caller's). A bridge forms on
+/// a pair that touches without one, as in CapillaryPendular::eval.
+std::size_t paper_pairs(const Touching& t, std::size_t q0, std::size_t q1, const ParticleArrays& p,
+                        const PaperParams& pp, const PaperLayout& layout, const PaperState& st, double dt);
+
 /// The first half kick and drift of velocity Verlet for the particles [i0, i1), with Cundall's
 /// local damping alpha when damp, the rotation when rot: v += h/m F, x += dt v, w += h/I T.
 void kick_first(const ParticleArrays& p, std::size_t i0, std::size_t i1, double h, double dt,

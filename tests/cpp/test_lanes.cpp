@@ -15,7 +15,7 @@
 #include <random>
 #include <vector>
 
-#include "contact/lanes_hertz_mindlin.hpp"
+#include "contact/lane_laws.hpp"
 #include "core/particles.hpp"
 #include "geometry/contact_geometry.hpp"
 #include "neighbors/verlet_list.hpp"

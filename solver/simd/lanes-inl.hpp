@@ -1,0 +1,247 @@
+// The lane primitives every kernel file shares (simd/kernels.cpp, simd/paper_kernels.cpp): the
+// register types, selects, Vec3 in three registers, and the indexed loads and stores of a batch.
+// A Highway "-inl" header: each kernel file re-includes it once per target (foreach_target.h),
+// so it has a toggled guard instead of #pragma once.
+#if defined(DEM_SIMD_LANES_INL_HPP_) == defined(HWY_TARGET_TOGGLE)
+#ifdef DEM_SIMD_LANES_INL_HPP_
+#undef DEM_SIMD_LANES_INL_HPP_
+#else
+#define DEM_SIMD_LANES_INL_HPP_
+#endif
+
+#include <hwy/highway.h>
+
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+
+#include "simd/dispatch.hpp"
+
+HWY_BEFORE_NAMESPACE();
+namespace dem::simd::HWY_NAMESPACE {
+namespace hn = hwy::HWY_NAMESPACE;
+
+using D = hn::ScalableTag<double>;
+using V = hn::Vec<D>;
+using M = hn::Mask<D>;
+constexpr std::size_t kN = hn::MaxLanes(D());
+static_assert(kN <= std::size_t(kMaxWidth), "a batch is at most kMaxWidth lanes");
+
+HWY_INLINE V splat(double x) { return hn::Set(D(), x); }
+HWY_INLINE V zero() { return hn::Zero(D()); }
+HWY_INLINE V sqrt(V a) { return hn::Sqrt(a); }
+/// max(a, b) as std::max(a, b) does it: a unless a < b.
+HWY_INLINE V max(V a, V b) { return hn::IfThenElse(hn::Lt(a, b), b, a); }
+/// m ? a : b per lane.
+HWY_INLINE V select(M m, V a, V b) { return hn::IfThenElse(m, a, b); }
+HWY_INLINE bool any(M m) { return !hn::AllFalse(D(), m); }
+HWY_INLINE unsigned bits(M m) {
+#if HWY_TARGET == HWY_AVX3
+  return unsigned(m.raw);
+#else
+  std::uint8_t b[8] = {};
+  hn::StoreMaskBits(D(), m, b);
+  return unsigned(b[0]);
+#endif
+}
+
+struct V3 {
+  V x, y, z;
+};
+HWY_INLINE V3 operator+(const V3& a, const V3& b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
+HWY_INLINE V3 operator-(const V3& a, const V3& b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+HWY_INLINE V3 operator*(V s, const V3& a) { return {s * a.x, s * a.y, s * a.z}; }
+HWY_INLINE V3 operator*(const V3& a, V s) { return {a.x * s, a.y * s, a.z * s}; }
+/// Eigen's order for a 3-vector: (x0 y0 + x1 y1) + x2 y2.
+HWY_INLINE V dot(const V3& a, const V3& b) { return (a.x * b.x + a.y * b.y) + a.z * b.z; }
+HWY_INLINE V squared_norm(const V3& a) { return dot(a, a); }
+HWY_INLINE V3 cross(const V3& a, const V3& b) {
+  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+HWY_INLINE V3 select(M m, const V3& a, const V3& b) {
+  return {select(m, a.x, b.x), select(m, a.y, b.y), select(m, a.z, b.z)};
+}
+HWY_INLINE V3 zero3() { return {zero(), zero(), zero()}; }
+
+/// kN consecutive Vec3 (3 doubles each) from base, split into their components.
+HWY_INLINE V3 load_rows(const double* base) {
+  V3 r;
+  hn::LoadInterleaved3(D(), base, r.x, r.y, r.z);
+  return r;
+}
+HWY_INLINE void store_rows(const V3& v, double* base) { hn::StoreInterleaved3(v.x, v.y, v.z, D(), base); }
+
+// Per-lane access to indexed elements. The indices of a batch are in memory (the touching
+// list, the pair list, the die's candidates), so each lane is one load and the registers are
+// assembled by shuffles: on Zen 5 that is ~2.6x faster than the hardware gather (vgatherdpd:
+// 11.3 vs 4.3 ns for eight Vec3, 4.8 vs 1.7 ns for eight doubles; vscatterdpd 12.4 vs 3.9 ns),
+// and a pass through a stack array (the portable form below) cost the pair pass 40 % of its
+// speed against these shuffles (bench_dense, one thread). Highway 1.0.3 has no shuffle-based
+// indexed load, so AVX-512 and AVX2 have their own; the others take the portable form. The
+// bits are the elements', whichever way they are moved.
+#if HWY_TARGET == HWY_AVX3
+
+/// base[id[l]] per lane.
+HWY_INLINE V load_idx(const double* base, const Index* id, std::ptrdiff_t stride = 1) {
+  const __m128d a0 = _mm_loadh_pd(_mm_load_sd(base + stride * id[0]), base + stride * id[1]);
+  const __m128d a1 = _mm_loadh_pd(_mm_load_sd(base + stride * id[2]), base + stride * id[3]);
+  const __m128d a2 = _mm_loadh_pd(_mm_load_sd(base + stride * id[4]), base + stride * id[5]);
+  const __m128d a3 = _mm_loadh_pd(_mm_load_sd(base + stride * id[6]), base + stride * id[7]);
+  const __m256d lo = _mm256_insertf128_pd(_mm256_castpd128_pd256(a0), a1, 1);
+  const __m256d hi = _mm256_insertf128_pd(_mm256_castpd128_pd256(a2), a3, 1);
+  return V{_mm512_insertf64x4(_mm512_castpd256_pd512(lo), hi, 1)};
+}
+/// The Vec3 base[id[l]] per lane (3 doubles each): eight masked 256-bit loads (the fourth
+/// double is masked off, so the last element of an array is read safely), an 8x4 transpose.
+HWY_INLINE V3 load_idx3(const double* b, const Index* id, std::ptrdiff_t stride = 3) {
+  auto row = [&](int l) { return _mm256_maskz_loadu_pd(0x7, b + stride * std::ptrdiff_t(id[l])); };
+  // t0 = rows 0|2, t1 = 1|3, t2 = 4|6, t3 = 5|7
+  const __m512d t0 = _mm512_insertf64x4(_mm512_castpd256_pd512(row(0)), row(2), 1);
+  const __m512d t1 = _mm512_insertf64x4(_mm512_castpd256_pd512(row(1)), row(3), 1);
+  const __m512d t2 = _mm512_insertf64x4(_mm512_castpd256_pd512(row(4)), row(6), 1);
+  const __m512d t3 = _mm512_insertf64x4(_mm512_castpd256_pd512(row(5)), row(7), 1);
+  // u0 = x0 x1 z0 z1 x2 x3 z2 z3, u1 = the y (and the masked fourth), u2, u3 the same for 4..7
+  const __m512d u0 = _mm512_unpacklo_pd(t0, t1), u1 = _mm512_unpackhi_pd(t0, t1);
+  const __m512d u2 = _mm512_unpacklo_pd(t2, t3), u3 = _mm512_unpackhi_pd(t2, t3);
+  return {V{_mm512_shuffle_f64x2(u0, u2, 0x88)}, V{_mm512_shuffle_f64x2(u1, u3, 0x88)},
+          V{_mm512_shuffle_f64x2(u0, u2, 0xDD)}};
+}
+/// Lane l of v to base[id[l]] for the lanes in mask, in lane order (a repeated index keeps
+/// the last lane's value): the transpose back, eight masked stores of three doubles.
+HWY_INLINE void store_idx3(const V3& v, double* b, const Index* id, unsigned mask = 0xFFu,
+                            std::ptrdiff_t stride = 3) {
+  const __m512i pairs = _mm512_setr_epi64(0, 1, 4, 5, 2, 3, 6, 7);
+  // u0 = x0 x1 z0 z1 x2 x3 z2 z3 (u2 for lanes 4..7), u1 = y0 y1 y0 y1 y2 y3 y2 y3 (u3)
+  const __m512d u0 = _mm512_permutexvar_pd(pairs, _mm512_shuffle_f64x2(v.x.raw, v.z.raw, 0x44));
+  const __m512d u2 = _mm512_permutexvar_pd(pairs, _mm512_shuffle_f64x2(v.x.raw, v.z.raw, 0xEE));
+  const __m512d u1 = _mm512_permutexvar_pd(_mm512_setr_epi64(0, 1, 0, 1, 2, 3, 2, 3), v.y.raw);
+  const __m512d u3 = _mm512_permutexvar_pd(_mm512_setr_epi64(4, 5, 4, 5, 6, 7, 6, 7), v.y.raw);
+  // t0 = rows 0|2, t1 = 1|3, t2 = 4|6, t3 = 5|7 (x y z and a fourth that is not stored)
+  const __m512d t0 = _mm512_unpacklo_pd(u0, u1), t1 = _mm512_unpackhi_pd(u0, u1);
+  const __m512d t2 = _mm512_unpacklo_pd(u2, u3), t3 = _mm512_unpackhi_pd(u2, u3);
+  auto put = [&](int l, __m256d r) {
+    _mm256_mask_storeu_pd(b + stride * std::ptrdiff_t(id[l]), __mmask8(((mask >> l) & 1u) ? 0x7 : 0), r);
+  };
+  put(0, _mm512_extractf64x4_pd(t0, 0));
+  put(1, _mm512_extractf64x4_pd(t1, 0));
+  put(2, _mm512_extractf64x4_pd(t0, 1));
+  put(3, _mm512_extractf64x4_pd(t1, 1));
+  put(4, _mm512_extractf64x4_pd(t2, 0));
+  put(5, _mm512_extractf64x4_pd(t3, 0));
+  put(6, _mm512_extractf64x4_pd(t2, 1));
+  put(7, _mm512_extractf64x4_pd(t3, 1));
+}
+
+#elif HWY_TARGET == HWY_AVX2
+
+HWY_INLINE V load_idx(const double* base, const Index* id, std::ptrdiff_t stride = 1) {
+  const __m128d a0 = _mm_loadh_pd(_mm_load_sd(base + stride * id[0]), base + stride * id[1]);
+  const __m128d a1 = _mm_loadh_pd(_mm_load_sd(base + stride * id[2]), base + stride * id[3]);
+  return V{_mm256_insertf128_pd(_mm256_castpd128_pd256(a0), a1, 1)};
+}
+/// Four masked 256-bit loads (the fourth double masked off) and a 4x4 transpose.
+HWY_INLINE V3 load_idx3(const double* b, const Index* id, std::ptrdiff_t stride = 3) {
+  const __m256i m3 = _mm256_setr_epi64x(-1, -1, -1, 0);
+  auto row = [&](int l) { return _mm256_maskload_pd(b + stride * std::ptrdiff_t(id[l]), m3); };
+  const __m256d r0 = row(0), r1 = row(1), r2 = row(2), r3 = row(3);
+  const __m256d t0 = _mm256_unpacklo_pd(r0, r1), t1 = _mm256_unpackhi_pd(r0, r1);  // x0 x1 z0 z1 | y0 y1 .
+  const __m256d t2 = _mm256_unpacklo_pd(r2, r3), t3 = _mm256_unpackhi_pd(r2, r3);
+  return {V{_mm256_permute2f128_pd(t0, t2, 0x20)}, V{_mm256_permute2f128_pd(t1, t3, 0x20)},
+          V{_mm256_permute2f128_pd(t0, t2, 0x31)}};
+}
+HWY_INLINE void store_idx3(const V3& v, double* b, const Index* id, unsigned mask = 0xFFu,
+                            std::ptrdiff_t stride = 3) {
+  const __m256d xz0 = _mm256_permute2f128_pd(v.x.raw, v.z.raw, 0x20);  // x0 x1 z0 z1
+  const __m256d xz1 = _mm256_permute2f128_pd(v.x.raw, v.z.raw, 0x31);  // x2 x3 z2 z3
+  const __m256d yy0 = _mm256_permute2f128_pd(v.y.raw, v.y.raw, 0x00);  // y0 y1 y0 y1
+  const __m256d yy1 = _mm256_permute2f128_pd(v.y.raw, v.y.raw, 0x11);  // y2 y3 y2 y3
+  // rows: x y z (and a fourth that is not stored)
+  const __m256d r0 = _mm256_unpacklo_pd(xz0, yy0), r1 = _mm256_unpackhi_pd(xz0, yy0);
+  const __m256d r2 = _mm256_unpacklo_pd(xz1, yy1), r3 = _mm256_unpackhi_pd(xz1, yy1);
+  const __m256i m3 = _mm256_setr_epi64x(-1, -1, -1, 0), none = _mm256_setzero_si256();
+  auto put = [&](int l, __m256d r) {
+    _mm256_maskstore_pd(b + stride * std::ptrdiff_t(id[l]), ((mask >> l) & 1u) ? m3 : none, r);
+  };
+  put(0, r0);
+  put(1, r1);
+  put(2, r2);
+  put(3, r3);
+}
+
+#else
+
+/// base[id[l]] per lane.
+HWY_INLINE V load_idx(const double* base, const Index* id, std::ptrdiff_t stride = 1) {
+  HWY_ALIGN double a[kN];
+  for (std::size_t l = 0; l < kN; ++l) a[l] = base[stride * std::ptrdiff_t(id[l])];
+  return hn::Load(D(), a);
+}
+/// The Vec3 base[id[l]] per lane (3 doubles each).
+HWY_INLINE V3 load_idx3(const double* base, const Index* id, std::ptrdiff_t stride = 3) {
+  HWY_ALIGN double a[3 * kN];
+  for (std::size_t l = 0; l < kN; ++l) std::memcpy(a + 3 * l, base + stride * std::ptrdiff_t(id[l]), 3 * sizeof(double));
+  return load_rows(a);
+}
+/// Lane l of v to base[id[l]] for the lanes in mask, in lane order (a repeated index keeps
+/// the last lane's value).
+HWY_INLINE void store_idx3(const V3& v, double* base, const Index* id, unsigned mask = 0xFFu,
+                            std::ptrdiff_t stride = 3) {
+  HWY_ALIGN double a[3 * kN];
+  store_rows(v, a);
+  for (std::size_t l = 0; l < kN; ++l)
+    if ((mask >> l) & 1u) std::memcpy(base + stride * std::ptrdiff_t(id[l]), a + 3 * l, 3 * sizeof(double));
+}
+
+#endif
+
+// ---- pieces of the contact laws ----------------------------------------------------------------
+
+/// detail::rotate_into_plane, per lane. The root branch (a normal that turned by more than
+/// ~0.2 degrees in a step) is computed only when a lane takes it.
+HWY_INLINE V3 rotate_into_plane(const V3& s, const V3& n) {
+  const V len2 = squared_norm(s);
+  const V sn = dot(s, n);
+  const V3 p = s - sn * n;
+  const V x = sn * sn / len2;
+  const V3 by_series = p * (splat(1) + x * (splat(0.5) + splat(0.375) * x));
+  const M kept = hn::Eq(len2, splat(0)), series = hn::Lt(x, splat(1e-5));
+  V3 rest = zero3();
+  if (!hn::AllTrue(D(), hn::Or(kept, series))) {
+    const V p2 = squared_norm(p);
+    const V3 by_root = p * sqrt(len2 / p2);
+    rest = select(hn::Le(p2, splat(1e-30) * len2), zero3(), by_root);
+  }
+  return select(kept, s, select(series, by_series, rest));
+}
+
+/// TangentialMindlinPaper::eval, per lane: from the stored xi, the sliding velocity and the
+/// normal law's F_n and contact radius a to the tangential force on i and the new xi.
+HWY_INLINE void mindlin_paper(const V3& n, const V3& vt, const V3& xi_old, V fn, V a, double mu, double g_star,
+                              double dt, V3& ft, V3& xi_new) {
+  const V3 xi = rotate_into_plane(xi_old, n) + vt * splat(dt);
+  const V fmax = splat(mu) * fn;
+  const M none = hn::Or(hn::Le(fmax, splat(0)), hn::Le(a, splat(0)));
+  const V len2 = squared_norm(xi);
+  const M zero_len = hn::Eq(len2, splat(0));
+  const V len = sqrt(len2);
+  const V u = len * (splat(16.0) * splat(g_star) * a) / (splat(3.0) * fmax);
+  const M slide = hn::Ge(u, splat(1));
+  const M live = hn::Not(hn::Or(none, zero_len));
+  const V inv_len = splat(1) / len;
+  const V c_slide = hn::Neg(fmax) * inv_len;
+  V c_stick = c_slide;  // each branch's long-latency part only when a lane takes it
+  if (any(hn::AndNot(slide, live))) {
+    const V s = splat(1) - u;
+    c_stick = hn::Neg(fmax) * (splat(1) - s * sqrt(s)) * inv_len;
+  }
+  V3 xi_slide = xi;
+  if (any(hn::And(live, slide))) xi_slide = xi * (splat(1) / u);
+  const V3 ft_live = select(slide, c_slide, c_stick) * xi;
+  ft = select(hn::Or(none, zero_len), zero3(), ft_live);
+  xi_new = select(none, zero3(), select(hn::AndNot(zero_len, slide), xi_slide, xi));
+}
+
+}  // namespace dem::simd::HWY_NAMESPACE
+HWY_AFTER_NAMESPACE();
+
+#endif  // the toggled guard

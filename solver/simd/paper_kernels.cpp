@@ -1,0 +1,236 @@
+// The lane form of the paper's law between particles — Thornton & Ning normal, Mindlin in the
+// paper's form, constant-torque rolling with its spring, pendular bridge — and the first sweep
+// of laws with bridges; compiled per x86-64 target like simd/kernels.cpp, whose rules it keeps:
+// each lane does the scalar law's IEEE operations in the scalar order (NormalThorntonNing::eval,
+// TangentialMindlinPaper::eval, RollingConstantTorque::eval, CapillaryPendular::eval and
+// ContactLaw::eval's composition), each branch computed on both sides and selected. The two
+// rare branches with a cube root (a contact that yields, a bridge that forms) call the scalar
+// library function per lane that takes them: the same function the scalar law calls.
+#undef HWY_TARGET_INCLUDE
+#define HWY_TARGET_INCLUDE "simd/paper_kernels.cpp"
+#include <hwy/foreach_target.h>  // IWYU pragma: keep
+#include <hwy/highway.h>
+
+#include <cmath>
+#include <cstring>
+
+#include "contact/capillary_bridge.hpp"
+#include "simd/dispatch.hpp"
+#include "simd/lanes-inl.hpp"
+
+HWY_BEFORE_NAMESPACE();
+namespace dem::simd::HWY_NAMESPACE {
+
+/// One double per lane to base[stride id[l]] for the lanes in mask.
+HWY_INLINE void store_idx(V v, double* base, const Index* id, std::ptrdiff_t stride, unsigned mask = 0xFFu) {
+  HWY_ALIGN double a[kN];
+  hn::Store(v, D(), a);
+  for (std::size_t l = 0; l < kN; ++l)
+    if ((mask >> l) & 1u) base[stride * std::ptrdiff_t(id[l])] = a[l];
+}
+
+// ---- the first sweep of a law with bridges ------------------------------------------------------
+
+std::size_t SweepBridged(std::size_t k0, std::size_t k1, const double* x, const PairArrays& list,
+                         const std::uint8_t* active, const Touching& out, std::size_t n, Index* apart,
+                         std::size_t& n_apart) {
+  std::size_t k = k0, na = n_apart;
+  for (; k + kN <= k1; k += kN) {
+    const Index* ia = list.i + k;
+    const Index* ib = list.j + k;
+    const V3 d = load_idx3(x, ib) - load_idx3(x, ia);
+    const V rs = hn::LoadU(D(), list.rsum + k);
+    const unsigned touch = bits(hn::Lt(squared_norm(d), rs * rs));
+    HWY_ALIGN double dx[kN], dy[kN], dz[kN];
+    hn::Store(d.x, D(), dx);
+    hn::Store(d.y, D(), dy);
+    hn::Store(d.z, D(), dz);
+    for (std::size_t l = 0; l < kN; ++l) {  // compress: every slot written, the cursors move on touch / apart
+      const unsigned tl = (touch >> l) & 1u;
+      out.k[n] = Index(k + l);
+      out.i[n] = ia[l];
+      out.j[n] = ib[l];
+      out.dx[n] = dx[l];
+      out.dy[n] = dy[l];
+      out.dz[n] = dz[l];
+      n += tl;
+      apart[na] = Index(k + l);
+      na += (tl ^ 1u) & unsigned(active[k + l] != 0);
+    }
+  }
+  for (; k < k1; ++k) {  // the scalar tail: the same test, the same bits
+    const double* xa = x + 3 * std::ptrdiff_t(list.i[k]);
+    const double* xb = x + 3 * std::ptrdiff_t(list.j[k]);
+    const double dx = xb[0] - xa[0], dy = xb[1] - xa[1], dz = xb[2] - xa[2];
+    if ((dx * dx + dy * dy) + dz * dz < list.rsum[k] * list.rsum[k]) {
+      out.k[n] = Index(k);
+      out.i[n] = list.i[k];
+      out.j[n] = list.j[k];
+      out.dx[n] = dx;
+      out.dy[n] = dy;
+      out.dz[n] = dz;
+      ++n;
+    } else if (active[k]) {
+      apart[na++] = Index(k);
+    }
+  }
+  n_apart = na;
+  return n;
+}
+
+// ---- Thornton-Ning + Mindlin (paper form) + constant-torque rolling spring + pendular bridge -----
+
+/// RollingConstantTorque::eval's one side (spring form), per lane: m <- m - k0 R^2 w, capped at
+/// mu_r R F_n.
+HWY_INLINE V3 rolling_side(const V3& m, const V3& w, V r, V k0, V mu_r, V fn) {
+  V3 mm = m - (k0 * r * r) * w;
+  const V cap = mu_r * r * fn;
+  const V n2 = squared_norm(mm);
+  const M over = hn::Gt(n2, cap * cap);
+  if (any(over)) mm = select(over, mm * (cap / sqrt(n2)), mm);
+  return mm;
+}
+
+std::size_t PaperPairs(const Touching& t, std::size_t q0, std::size_t q1, const ParticleArrays& p,
+                       const PaperParams& pp, const PaperLayout& L, const PaperState& st, double dt) {
+  const CapillaryPendular::Params bp{pp.gamma_cos, pp.theta, pp.phi, pp.s_min, false, false};
+  const std::ptrdiff_t S = L.stride;
+  double* const hb = st.hist;
+  const V e_star = splat(pp.e_star);
+  std::size_t q = q0;
+  for (; q + kN <= q1; q += kN) {
+    const Index* ks = t.k + q;
+    const Index* ia = t.i + q;
+    const Index* ib = t.j + q;
+    if (q + 3 * kN <= q1) {  // the histories two batches ahead (~2 cache lines a pair)
+      for (std::size_t l = 2 * kN; l < 3 * kN; ++l) {
+        const char* h = reinterpret_cast<const char*>(hb + S * std::ptrdiff_t(ks[l]));
+        __builtin_prefetch(h, 1);
+        __builtin_prefetch(h + 64, 1);
+        __builtin_prefetch(h + S * sizeof(double) - 1, 1);
+      }
+    }
+    const V3 d{hn::LoadU(D(), t.dx + q), hn::LoadU(D(), t.dy + q), hn::LoadU(D(), t.dz + q)};
+    // sphere_sphere
+    const V ri = load_idx(p.r, ia), rj = load_idx(p.r, ib);
+    const V dist = sqrt(squared_norm(d));
+    const V3 n = select(hn::Gt(dist, splat(0)), V3{d.x / dist, d.y / dist, d.z / dist},
+                        V3{splat(0), splat(0), splat(1)});
+    const V delta = ri + rj - dist;
+    const V r_star = ri * rj / (ri + rj);
+    const V r_bridge = splat(2) * r_star;
+    const V3 wa = load_idx3(p.w, ia), wb = load_idx3(p.w, ib);
+    const V3 vc = (load_idx3(p.v, ia) - load_idx3(p.v, ib)) + cross(ri * wa + rj * wb, n);
+    const V vn = dot(vc, n);
+    const V3 vt = vc - vn * n;
+
+    // NormalThorntonNing::eval
+    const V dm = load_idx(hb + L.delta_max, ks, S);
+    const V rp_old = load_idx(hb + L.r_p, ks, S), dp_old = load_idx(hb + L.delta_p, ks, S);
+    const M virgin = hn::Ge(delta, dm);
+    const V dy = splat(pp.c_y) * r_star;
+    const V a_v = sqrt(r_star * delta);
+    const M elastic = hn::Lt(delta, dy);
+    const V fn_el = splat(4.0 / 3.0) * e_star * a_v * delta;
+    V fn_v = fn_el, rp_v = zero(), dp_v = zero();
+    const M yields = hn::AndNot(elastic, virgin);
+    if (any(yields)) {
+      const V fn_pl = splat(pp.k_fy) * r_star * r_star + splat(kPi) * splat(pp.p_y) * r_star * (delta - dy);
+      const V rp_pl = splat(4.0) * e_star * a_v * a_v * a_v / (splat(3.0) * fn_pl);
+      const V x = splat(3.0) * fn_pl / (splat(4.0) * e_star * sqrt(rp_pl));
+      HWY_ALIGN double x2[kN];
+      hn::Store(x * x, D(), x2);
+      const unsigned yb = bits(yields);
+      for (std::size_t l = 0; l < kN; ++l)
+        if ((yb >> l) & 1u) x2[l] = std::cbrt(x2[l]);
+      const V dp_pl = delta - hn::Load(D(), x2);
+      fn_v = select(elastic, fn_el, fn_pl);
+      rp_v = select(elastic, zero(), rp_pl);
+      dp_v = select(elastic, zero(), dp_pl);
+    }
+    // elastic unloading / reloading on the (R_p, delta_p) curve
+    const V rp_u = select(hn::Gt(rp_old, zero()), rp_old, r_star);
+    const V e_u = delta - dp_old;
+    const M dent = hn::Le(e_u, zero());
+    const V a_uu = sqrt(rp_u * e_u);
+    const V fn_uu = splat(4.0 / 3.0) * e_star * a_uu * e_u;
+    const V fn = select(virgin, fn_v, select(dent, zero(), fn_uu));
+    const V a = select(virgin, a_v, select(dent, zero(), a_uu));
+    const unsigned vb = bits(virgin);
+    if (vb != 0) {
+      store_idx(delta, hb + L.delta_max, ks, S, vb);
+      store_idx(fn, hb + L.f_max, ks, S, vb);
+      store_idx(rp_v, hb + L.r_p, ks, S, vb);
+      store_idx(dp_v, hb + L.delta_p, ks, S, vb);
+    }
+
+    // TangentialMindlinPaper::eval
+    V3 ft, xi_new;
+    mindlin_paper(n, vt, load_idx3(hb + L.xi, ks, S), fn, a, pp.mu, pp.g_star, dt, ft, xi_new);
+    store_idx3(xi_new, hb + L.xi, ks, 0xFFu, S);
+
+    // RollingConstantTorque::eval, spring form: k_r,i dt = kappa (2 E* a) mu_r^2 R_i^2 dt
+    const V mu_r = splat(pp.mu_r);
+    const V k0 = splat(pp.kappa) * (splat(2.0) * e_star * a) * mu_r * mu_r * splat(dt);
+    const V3 mi = rolling_side(load_idx3(hb + L.mi, ks, S), wa, ri, k0, mu_r, fn);
+    const V3 mj = rolling_side(load_idx3(hb + L.mj, ks, S), wb, rj, k0, mu_r, fn);
+    store_idx3(mi, hb + L.mi, ks, 0xFFu, S);
+    store_idx3(mj, hb + L.mj, ks, 0xFFu, S);
+
+    // CapillaryPendular::eval: a touching pair without a bridge forms one
+    const M form = hn::And(hn::Gt(delta, zero()), hn::Eq(load_idx(hb + L.volume, ks, S), zero()));
+    if (any(form)) {
+      const unsigned fb = bits(form);
+      for (std::size_t l = 0; l < kN; ++l) {
+        if (!((fb >> l) & 1u)) continue;
+        double* h = hb + S * std::ptrdiff_t(ks[l]);
+        h[L.volume] = CapillaryPendular::bridge_volume(bp, p.r[ia[l]], p.r[ib[l]], false);
+        h[L.s_rup] = CapillaryPendular::rupture_gap(bp, h[L.volume]);
+      }
+    }
+    const V vol = load_idx(hb + L.volume, ks, S), s_rup = load_idx(hb + L.s_rup, ks, S);
+    const M live = hn::Ne(vol, zero());
+    const V gap = hn::Neg(delta);
+    const M rupture = hn::And(live, hn::Ge(gap, s_rup));
+    const V s = max(gap, splat(pp.s_min));
+    const V fc_live = splat(2 * kPi) * r_bridge * splat(pp.gamma_cos) *
+                      (splat(1) - splat(1) / sqrt(splat(1) + splat(2) * vol / (splat(kPi) * r_bridge * s * s)));
+    const V fc = select(hn::AndNot(rupture, live), fc_live, zero());
+    const unsigned rb = bits(rupture);
+    if (rb != 0) {
+      store_idx(zero(), hb + L.volume, ks, S, rb);
+      store_idx(zero(), hb + L.s_rup, ks, S, rb);
+    }
+
+    // ContactLaw::eval
+    const V3 f = (hn::Neg(fn) * n + ft) + fc * n;
+    store_idx3(f, st.f, ks);
+    store_idx3(cross(n, ft), st.arm, ks);
+    store_idx3(mi, st.mi, ks);
+    store_idx3(mj, st.mj, ks);
+    for (std::size_t l = 0; l < kN; ++l) st.active[ks[l]] = 1;
+  }
+  return q;
+}
+
+}  // namespace dem::simd::HWY_NAMESPACE
+HWY_AFTER_NAMESPACE();
+
+#if HWY_ONCE
+namespace dem::simd {
+
+HWY_EXPORT(SweepBridged);
+HWY_EXPORT(PaperPairs);
+
+std::size_t sweep_bridged(std::size_t k0, std::size_t k1, const double* x, const PairArrays& list,
+                          const std::uint8_t* active, const Touching& out, std::size_t n_touch, Index* apart,
+                          std::size_t& n_apart) {
+  return HWY_DYNAMIC_DISPATCH(SweepBridged)(k0, k1, x, list, active, out, n_touch, apart, n_apart);
+}
+std::size_t paper_pairs(const Touching& t, std::size_t q0, std::size_t q1, const ParticleArrays& p,
+                        const PaperParams& pp, const PaperLayout& layout, const PaperState& st, double dt) {
+  return HWY_DYNAMIC_DISPATCH(PaperPairs)(t, q0, q1, p, pp, layout, st, dt);
+}
+
+}  // namespace dem::simd
+#endif  // HWY_ONCE

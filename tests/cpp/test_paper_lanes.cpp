@@ -1,0 +1,258 @@
+// The lane form of the paper's law between particles (simd/paper_kernels.cpp: Thornton-Ning +
+// Mindlin in the paper's form + constant-torque rolling with its spring + pendular bridge), on
+// every SIMD target this CPU runs, against the scalar law: the same bits for every output (the
+// whole history, pair force, lever arm, both rolling moments, contact flag) on random touching
+// pairs that cover every branch of each slot —
+//  normal: virgin elastic loading, virgin loading past yield (the cube root), elastic
+//          unloading on the yielded curve, unloading a contact that never yielded, a pair
+//          inside its plastic dent (no force);
+//  tangential: fresh (|xi| = 0), sticking, gross sliding, no normal force;
+//  rolling: springs below and past their cap, on both sides;
+//  bridge: one forming (the cube root), one held, one whose rupture gap is passed.
+// Then the whole engine (bridge-law pair pass) on each target, 1 and 2 threads, against the
+// scalar loops alone, through contacts that form, yield, unload and open, bridges that hold
+// apart and rupture.
+#include <gtest/gtest.h>
+#include <omp.h>
+
+#include <algorithm>
+#include <cstring>
+#include <random>
+#include <vector>
+
+#include "contact/lane_laws.hpp"
+#include "integrate/engine.hpp"
+#include "simd/dispatch.hpp"
+#include "simd_targets.hpp"
+
+namespace {
+
+using dem::Index;
+using dem::Real;
+using dem::Vec3;
+using dem::test::for_each_lane_target;
+using Law = dem::ContactLaw<dem::NormalThorntonNing, dem::TangentialMindlinPaper, dem::RollingConstantTorque,
+                            dem::CapillaryPendular>;
+using Kernel = dem::BridgeLaneKernel<Law>;
+static_assert(Kernel::kAvailable);
+
+bool same_bits(const void* a, const void* b, std::size_t n) { return std::memcmp(a, b, n) == 0; }
+
+/// The paper's pair interaction (Table 1 values where the kernel's branches do not care).
+dem::InteractionSpec paper_spec() {
+  const dem::Material mat{5170, 9.0e9, 0.29};
+  dem::InteractionSpec s = dem::mix(mat, mat, 0.3, 1.0);
+  s.yield_pressure = 300e6;
+  s.mu_roll = 0.2;
+  s.roll_stiffness = 2.25;
+  s.gamma_cos = 0.073;
+  s.contact_angle = 0.0;
+  s.liquid_fraction = 0.05;
+  s.s_min = 25e-9;
+  return s;
+}
+
+struct Setup {
+  dem::Particles p;
+  dem::PairList list;
+  std::vector<Law::History> hist;
+};
+
+/// n_pairs disjoint pairs (2k, 2k+1), each slot's branch chosen per pair at random.
+Setup make_setup(std::mt19937_64& rng, int n_pairs, const Law::Params& pp) {
+  std::uniform_real_distribution<Real> u(0, 1);
+  Setup s;
+  s.p.resize(2 * n_pairs);
+  s.hist.resize(n_pairs);
+  for (int k = 0; k < n_pairs; ++k) {
+    const Index a = 2 * k, b = 2 * k + 1;
+    const Real ra = 12.5e-6 + 25e-6 * u(rng), rb = 12.5e-6 + 25e-6 * u(rng);
+    const Real rs = ra * rb / (ra + rb), dy = pp.n.c_y * rs;
+    s.p.r[a] = ra;
+    s.p.r[b] = rb;
+    const Vec3 dir = Vec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5).normalized();
+    const int normal = int(u(rng) * 5);
+    // 0, 1: virgin below / past yield; 2: unloading a yielded contact; 3: unloading, never
+    // yielded; 4: inside the dent
+    Real delta = normal == 0 ? dy * (0.05 + 0.9 * u(rng)) : dy * (1.5 + 20 * u(rng));
+    Law::History& h = s.hist[k];
+    if (normal >= 2) {
+      h.n.delta_max = delta * (1.05 + u(rng));
+      h.n.f_max = 1e-3;
+      h.n.r_p = normal == 3 ? 0.0 : rs * (1.5 + 3 * u(rng));
+      h.n.delta_p = normal == 4 ? delta * 1.01 : delta * (0.2 + 0.7 * u(rng));
+    }
+    s.p.x[a] = Vec3(u(rng), u(rng), u(rng)) * 1e-3;
+    s.p.x[b] = Vec3(s.p.x[a] + (ra + rb - delta) * dir);
+    s.p.v[a] = Vec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5) * 0.05;
+    s.p.v[b] = Vec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5) * 0.05;
+    s.p.w[a] = Vec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5) * 1e3;
+    s.p.w[b] = Vec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5) * 1e3;
+    const Vec3 t = dir.unitOrthogonal();
+    const int tangential = int(u(rng) * 3);
+    if (tangential == 0 && normal < 2) {  // fresh and at rest: |xi| = 0
+      s.p.v[b] = s.p.v[a];
+      s.p.w[a].setZero();
+      s.p.w[b].setZero();
+    } else if (tangential == 1) {
+      h.t.xi = 1e-6 * delta * t;  // sticking
+    } else {
+      h.t.xi = 10.0 * delta * t;  // far past xi_max: sliding
+    }
+    const Real f_scale = 4.0 / 3.0 * pp.n.e_star * std::sqrt(rs * delta) * delta;
+    const Real cap_i = pp.r.mu_r * ra * f_scale;
+    h.r.mi = (u(rng) < 0.5 ? 0.1 : 3.0) * cap_i * Vec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5);
+    h.r.mj = (u(rng) < 0.5 ? 0.1 : 3.0) * cap_i * Vec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5);
+    const int bridge = int(u(rng) * 3);  // 0: forms; 1: held; 2: rupture gap passed
+    if (bridge > 0) {
+      h.b.volume = dem::CapillaryPendular::bridge_volume(pp.b, ra, rb, false) * (0.5 + u(rng));
+      h.b.s_rup = bridge == 1 ? dem::CapillaryPendular::rupture_gap(pp.b, h.b.volume) : -2 * delta;
+    }
+    s.list.i.push_back(a);
+    s.list.j.push_back(b);
+    s.list.rsum.push_back(ra + rb);
+    s.list.r_star.push_back(rs);
+    s.list.m_star.push_back(1e-12);
+  }
+  return s;
+}
+
+void check(std::uint64_t seed) {
+  const Law::Params pp = Law::make(paper_spec());
+  ASSERT_TRUE(Kernel::usable(pp));
+  const Real dt = 1.0349e-8;
+  std::mt19937_64 rng(seed);
+  constexpr int kPairs = 64;
+  Setup s = make_setup(rng, kPairs, pp);
+  std::vector<Index> order(kPairs);
+  for (int k = 0; k < kPairs; ++k) order[k] = k;
+  std::shuffle(order.begin(), order.end(), rng);
+  // scalar: the engine's touching-pair body
+  std::vector<Law::History> h_scalar = s.hist;
+  std::vector<dem::PairForce> pf_scalar(kPairs);
+  for (int k = 0; k < kPairs; ++k) {
+    const Index a = s.list.i[k], b = s.list.j[k];
+    const dem::ContactGeometry g = dem::sphere_sphere(s.p.x[a], s.p.x[b], s.p.r[a], s.p.r[b], s.p.v[a],
+                                                      s.p.v[b], s.p.w[a], s.p.w[b], s.list.m_star[k]);
+    pf_scalar[k] = Law::eval(g, pp, h_scalar[k], dt);
+  }
+  // lanes, in shuffled order: the touching list as the first sweep leaves it
+  std::vector<Index> tk(order.begin(), order.end()), ti(kPairs + 8), tj(kPairs + 8);
+  std::vector<Real> dx(kPairs + 8), dy(kPairs + 8), dz(kPairs + 8);
+  tk.resize(kPairs + 8);
+  for (int q = 0; q < kPairs; ++q) {
+    const Index k = order[q], a = s.list.i[k], b = s.list.j[k];
+    ti[q] = a;
+    tj[q] = b;
+    dx[q] = s.p.x[b].x() - s.p.x[a].x();
+    dy[q] = s.p.x[b].y() - s.p.x[a].y();
+    dz[q] = s.p.x[b].z() - s.p.x[a].z();
+  }
+  const dem::simd::Touching touching{tk.data(), ti.data(), tj.data(), dx.data(), dy.data(), dz.data()};
+  auto vd = [](std::vector<Vec3>& a) { return reinterpret_cast<double*>(a.data()); };
+  const dem::simd::ParticleArrays pa{vd(s.p.x), vd(s.p.v), vd(s.p.w), vd(s.p.f), vd(s.p.t),
+                                     s.p.r.data(), s.p.inv_m.data(), s.p.inv_I.data()};
+  std::vector<Law::History> h_lanes = s.hist;
+  std::vector<Vec3> f(kPairs, Vec3::Constant(-1)), arm(kPairs, Vec3::Constant(-1)), mi(kPairs), mj(kPairs);
+  std::vector<std::uint8_t> active(kPairs, 0);
+  const dem::simd::PaperState ps{reinterpret_cast<double*>(h_lanes.data()), vd(f), vd(arm), vd(mi), vd(mj),
+                                 active.data()};
+  const std::size_t done =
+      dem::simd::paper_pairs(touching, 0, kPairs, pa, Kernel::params(pp), Kernel::layout(), ps, dt);
+  ASSERT_EQ(done, std::size_t(kPairs)) << "64 pairs are whole batches of every width";
+  int yielded = 0, dent = 0, formed = 0, ruptured = 0, sliding = 0, capped = 0;
+  for (int k = 0; k < kPairs; ++k) {
+    const Law::History &hs = h_scalar[k], &hl = h_lanes[k], &h0 = s.hist[k];
+    EXPECT_EQ(active[k], 1) << k;
+    EXPECT_TRUE(same_bits(&hl, &hs, sizeof(Law::History))) << "pair " << k << ": the history";
+    EXPECT_TRUE(same_bits(f[k].data(), pf_scalar[k].f.data(), sizeof(Vec3)))
+        << "pair " << k << ": F " << f[k].transpose() << " vs " << pf_scalar[k].f.transpose();
+    EXPECT_TRUE(same_bits(arm[k].data(), pf_scalar[k].arm.data(), sizeof(Vec3))) << "pair " << k;
+    EXPECT_TRUE(same_bits(mi[k].data(), pf_scalar[k].mi.data(), sizeof(Vec3))) << "pair " << k;
+    EXPECT_TRUE(same_bits(mj[k].data(), pf_scalar[k].mj.data(), sizeof(Vec3))) << "pair " << k;
+    yielded += hs.n.delta_p > 0 && h0.n.delta_max == 0;
+    dent += pf_scalar[k].fn == 0;
+    formed += h0.b.volume == 0 && hs.b.volume > 0;
+    ruptured += h0.b.volume > 0 && hs.b.volume == 0;
+    sliding += hs.t.xi.norm() < 0.999 * h0.t.xi.norm();
+    capped += hs.r.mi.norm() < 0.999 * h0.r.mi.norm();
+  }
+  EXPECT_GT(yielded, 0);
+  EXPECT_GT(dent, 0);
+  EXPECT_GT(formed, 0);
+  EXPECT_GT(ruptured, 0);
+  EXPECT_GT(sliding, 0);
+  EXPECT_GT(capped, 0);
+}
+
+}  // namespace
+
+TEST(PaperLanes, SameBitsAsScalarOnEveryBranch) {
+  for_each_lane_target([] {
+    for (std::uint64_t seed = 1; seed <= 20; ++seed) check(seed);
+  });
+}
+
+// ---- the whole bridge-law pair pass: lanes + scalar tails against the scalar law alone ----------
+
+namespace {
+
+// The same law under another name: no BridgeLaneKernel specialisation, so the engine runs it
+// through the scalar loop only.
+struct ScalarPaper : Law {};
+
+/// A jittered cubic lattice of polydisperse spheres squeezed to overlap, moving and spinning at
+/// random: contacts form, yield, unload and open during the run, bridges hold apart and break.
+dem::System lattice(int side) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<Real> u(0, 1);
+  dem::System s;
+  const int n = side * side * side;
+  s.p.resize(n);
+  const Real spacing = 48e-6;
+  for (int q = 0; q < n; ++q) {
+    s.p.id[q] = q;
+    s.p.r[q] = 22e-6 + 6e-6 * u(rng);
+    s.p.x[q] = Vec3(q % side, (q / side) % side, q / (side * side)) * spacing +
+               Vec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5) * 4e-6;
+    s.p.v[q] = Vec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5) * 0.5;
+    s.p.w[q] = Vec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5) * 2e4;
+  }
+  s.p.set_mass(5170, 1.0);
+  for (bool& a : s.walls.active) a = false;
+  return s;
+}
+
+template <class L>
+dem::System run_engine(int threads, int steps) {
+  omp_set_num_threads(threads);
+  dem::System s = lattice(8);
+  const auto pp = L::make(paper_spec());
+  const Real reach = dem::CapillaryPendular::reach(pp.b, pp.b, 28e-6);
+  dem::Engine<L> eng(pp, pp, 12.5e-6, reach);
+  const Real dt = 1.0e-8;
+  eng.prime(s, dt);
+  for (int k = 0; k < steps; ++k) eng.step(s, dt);
+  return s;
+}
+
+bool same_state(const dem::System& a, const dem::System& b) {
+  auto v3 = [](const Vec3& x, const Vec3& y) { return same_bits(x.data(), y.data(), sizeof(Vec3)); };
+  for (std::size_t q = 0; q < a.p.size(); ++q)
+    if (a.p.id[q] != b.p.id[q] || !v3(a.p.x[q], b.p.x[q]) || !v3(a.p.v[q], b.p.v[q]) ||
+        !v3(a.p.w[q], b.p.w[q]) || !v3(a.p.f[q], b.p.f[q]) || !v3(a.p.t[q], b.p.t[q]))
+      return false;
+  return true;
+}
+
+}  // namespace
+
+TEST(PaperLanes, EnginePairPassSameBitsAsScalarLoopWithOneAndTwoThreads) {
+  dem::simd::force(dem::simd::Target::kScalar);
+  const dem::System ref = run_engine<ScalarPaper>(1, 600);
+  EXPECT_TRUE(same_state(run_engine<Law>(2, 600), ref)) << "scalar path, 2 threads";
+  for_each_lane_target([&] {
+    EXPECT_TRUE(same_state(run_engine<Law>(1, 600), ref)) << "1 thread";
+    EXPECT_TRUE(same_state(run_engine<Law>(2, 600), ref)) << "2 threads";
+  });
+}
