@@ -98,15 +98,17 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("check")) {
       dem::Simulation sim(scene);
       bool bonded = false;
-      for (const auto& st : scene.stages) {
-        const dem::Real s = st.type == "fill" ? 1.0 : st.mass_scaling;
+      dem::Real s = sim.system().mass_scaling;  // the inertia factor in force
+      for (const auto& stage : sim.stages()) {
+        const dem::StageSpec& st = stage->spec();
+        s = stage->mass_scaling(s);
         const auto cs = sim.critical(s);
         fmt::print("{:<10} mass_scaling {:<8g} dt {:.4g} s = {:g} x dt_crit {:.4g} s ({}; Rayleigh "
                    "{:.4g} s, contact {:.4g} s){}\n",
                    st.name, s, scene.dt_fraction * cs.dt_crit, scene.dt_fraction, cs.dt_crit,
                    cs.limiting, cs.rayleigh, cs.contact,
                    bonded ? "; the bonds' own modes may lower it once they exist" : "");
-        bonded = bonded || st.type == "bond";
+        bonded = bonded || stage->makes_bonds();
       }
       fmt::print("scene ok\n");
       return 0;
@@ -150,26 +152,7 @@ int main(int argc, char** argv) {
       std::error_code ec;
       std::filesystem::remove(ckpt_path, ec);
     }
-    std::string stages;
-    for (const auto& st : rec.stages) {
-      const auto& c = st.ts.cols;
-      const std::size_t last = st.ts.rows() - 1;
-      if (st.type == "compress") {
-        stages += fmt::format("  {} {} steps ({}, strength {:.4g} MPa at strain {:.4f}, {:.0f} bonds "
-                              "broken in tension, {:.0f} in shear)",
-                              st.name, static_cast<long>(st.num_attrs.at("steps")),
-                              st.str_attrs.at("stop_reason"), st.num_attrs.at("strength") / 1e6,
-                              st.num_attrs.at("strain_at_peak"),
-                              st.num_attrs.count("bonds_broken_tension") ? st.num_attrs.at("bonds_broken_tension") : 0.0,
-                              st.num_attrs.count("bonds_broken_shear") ? st.num_attrs.at("bonds_broken_shear") : 0.0);
-      } else if (st.type == "bond") {
-        stages += fmt::format("  {} ({:.0f} bonds)", st.name, st.num_attrs.at("bonds_created"));
-      } else {
-        stages += fmt::format("  {} {} steps ({}, packing {:.4f}, p_top {:.4g} MPa)", st.name,
-                              static_cast<long>(st.num_attrs.at("steps")),
-                              st.str_attrs.at("stop_reason"), c[9][last], c[8][last] / 1e6);
-      }
-    }
+    const std::string stages = sim.summary(rec);
     fmt::print("dem: {} particles, {} threads, {:.2f} s wall ->{} -> {}\n",
                sim.system().p.size(), sim.threads_used(), rec.num_attrs.at("wall_time_s"), stages, out_path);
     return 0;

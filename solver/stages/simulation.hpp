@@ -1,5 +1,6 @@
 #pragma once
-// A run: the scene's stages in sequence on one System and one Engine.
+// A run: the scene's stages in sequence on one System and one Engine. The run loop, checkpoints
+// and output live here; what a stage does is its class in solver/stages/<type>.cpp (stage.hpp).
 #include <functional>
 #include <memory>
 #include <string>
@@ -8,6 +9,7 @@
 #include "integrate/time_step.hpp"
 #include "io/run_record.hpp"
 #include "scene/scene.hpp"
+#include "stages/stage.hpp"
 
 namespace dem {
 
@@ -19,20 +21,22 @@ struct RunOptions {
   std::string save_state;       // write the end state here (for another run's start_from)
 };
 
-/// The progress of the current stage: enough to continue it after a restart.
+/// The progress of the current stage: enough to continue it after a restart. Checkpoints save
+/// every field in this order (Simulation::state); the stages keep their state between steps here.
 struct StageRun {
   std::size_t index = 0;  // into Scene::stages
   bool begun = false;
   StageRecord r;
   Real dt = 0;
   CriticalStep cs;
-  std::vector<Real> pending;  // snapshot packings or strains still to come
+  std::vector<Real> pending;  // snapshot packings or strains still to come (Stage::snapshot_targets)
   Real t0 = 0;
   long steps0 = 0;
-  bool settled = false;
-  Real peak_stress = -1e300, peak_strain = 0;
-  std::size_t breaks0 = 0;
-  Real compact_radius = 0, t_fall = 0, ke_ref = 0;
+  bool settled = false;                       // fill
+  Real peak_stress = -1e300, peak_strain = 0;  // compress
+  std::size_t breaks0 = 0;                     // bond breaks before this stage
+  Real compact_radius = 0;                     // compress
+  Real t_fall = 0, ke_ref = 0;                 // fill
   std::string stop = "steps";
   double wall_before = 0;  // wall time of this stage before the last restart [s]
   // per-kernel wall time of this stage before the last restart [s], in kStageTimeNames order
@@ -64,6 +68,10 @@ class Simulation {
   /// Writes the whole state now (RunOptions::save_state: at the end of run(), for start_from).
   void save_state(const std::string& path);
   long checkpoints_written() const { return checkpoints_written_; }
+  /// The scene's stages, in order (make_stage of each StageSpec).
+  const std::vector<std::unique_ptr<Stage>>& stages() const { return stages_; }
+  /// Each stage's part of `dem run`'s summary line, from the run's record.
+  std::string summary(const RunRecord& rec) const;
 
   System& system() { return sys_; }
   EngineBase& engine() { return *engine_; }
@@ -80,9 +88,10 @@ class Simulation {
   void load_file(const std::string& path);
 
  private:
-  bool begin_stage(const StageSpec& st, RunRecord& rec);  // false: nothing to step (bond)
-  void loop_stage(const StageSpec& st, RunRecord& rec);
-  void end_stage(const StageSpec& st, RunRecord& rec);
+  friend class StageContext;
+  bool begin_stage(const Stage& stage, RunRecord& rec);  // false: no steps (Stage::takes_steps)
+  void loop_stage(const Stage& stage, RunRecord& rec);
+  void end_stage(const Stage& stage, RunRecord& rec);
   void maybe_checkpoint(RunRecord& rec);
   void write_checkpoint(RunRecord& rec);
   /// A stop signal arrived: checkpoint (where the run has a path for one) and throw Interrupted.
@@ -98,6 +107,7 @@ class Simulation {
   void progress(const StageSpec& st, double frac_done, bool force);
 
   Scene scene_;
+  std::vector<std::unique_ptr<Stage>> stages_;  // one per scene_.stages
   RunOptions opt_;
   System sys_;
   InteractionSpec pp_, pw_;
@@ -112,8 +122,10 @@ class Simulation {
   double snapshot_s_ = 0, checkpoint_s_ = 0;
   void restart_stage_clock();
   std::vector<double> stage_times() const;
+  double stage_wall_s() const;  // since the stage's clock last (re)started
   long stage_step0_ = 0;
-  // unconfined compression: compact height and cross-section when it starts (0 = none yet)
+  // strain reference (StageContext::set_strain_reference; unconfined compression): compact
+  // height and cross-section when it starts (0 = none yet)
   Real h0_ = 0, area0_ = 0;
   StageRun cur_;
   RunRecord rec_;
