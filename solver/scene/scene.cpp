@@ -437,8 +437,8 @@ Scene parse_scene(const std::string& text, const std::string& source) {
 
   YAML::Node st = root["stages"];
   if (!st || !st.IsSequence() || st.size() == 0) {
-    errs.push_back("'stages' must be a non-empty list of stages, each with a 'type' "
-                   "(fill, compact, unload, hold, relax, bond, compress)");
+    errs.push_back("'stages' must be a non-empty list of stages, each with a 'type' (" +
+                   join(find_spec("stage", "type")->choices) + ")");
   } else {
     bool untyped = false;  // a stage without its type: the order checks would only mislead
     for (std::size_t k = 0; k < st.size(); ++k) {
