@@ -2,6 +2,8 @@
 // tolerance). Writes the run's /bonds attributes and its own record.
 #include <algorithm>
 
+#include <fmt/format.h>
+
 #include "integrate/engine.hpp"
 #include "stages/simulation.hpp"
 
@@ -64,6 +66,7 @@ class Bond final : public Stage {
     rec.stages.push_back(std::move(r));
   }
 
+  // never called: the stage takes no steps
   StepCheck after_step(StageContext&, long) const override { return {"bonded"}; }
 
   std::string summary(const StageRecord& r) const override {
