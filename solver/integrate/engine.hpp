@@ -571,7 +571,8 @@ class Engine final : public EngineBase {
         const std::size_t n_touch = simd::sweep_bridged(k0, k1, pa.x, pl, active_.data(), tb, 0, apart.data(), n_apart);
         std::size_t q = simd::paper_pairs(tb, 0, n_touch, pa, kp, layout, ps, dt);
         for (; q < n_touch; ++q) contact_pair(p, std::size_t(tb.k[q]), dt);
-        for (std::size_t a = 0; a < n_apart; ++a) apart_pair(p, std::size_t(apart[a]));
+        std::size_t a = simd::paper_apart(apart.data(), 0, n_apart, pa, pl, kp, layout, ps);
+        for (; a < n_apart; ++a) apart_pair(p, std::size_t(apart[a]));
       }
     }
   }

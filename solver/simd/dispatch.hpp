@@ -147,6 +147,13 @@ std::size_t sweep_bridged(std::size_t k0, std::size_t k1, const double* x, const
 std::size_t paper_pairs(const Touching& t, std::size_t q0, std::size_t q1, const ParticleArrays& p,
                         const PaperParams& pp, const PaperLayout& layout, const PaperState& st, double dt);
 
+/// The paper's law on the pairs apart[q0, q1) that sweep_bridged found apart but active, in full
+/// batches (the rest is the caller's): a held bridge pulls until its rupture gap and the
+/// contact's histories are cleared (ContactLaw::eval_separated); a pair without one is reset.
+std::size_t paper_apart(const Index* apart, std::size_t q0, std::size_t q1, const ParticleArrays& p,
+                        const PairArrays& list, const PaperParams& pp, const PaperLayout& layout,
+                        const PaperState& st);
+
 /// The first half kick and drift of velocity Verlet for the particles [i0, i1), with Cundall's
 /// local damping alpha when damp, the rotation when rot: v += h/m F, x += dt v, w += h/I T.
 void kick_first(const ParticleArrays& p, std::size_t i0, std::size_t i1, double h, double dt,

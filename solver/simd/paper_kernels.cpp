@@ -213,6 +213,60 @@ std::size_t PaperPairs(const Touching& t, std::size_t q0, std::size_t q1, const 
   return q;
 }
 
+// ---- pairs apart: the bridge alone ---------------------------------------------------------------
+
+/// ContactLaw::eval_separated and the engine's apart_pair, per lane, on the pairs apart[q0, q1)
+/// that were active: a held bridge pulls (f = F_c n) until its rupture gap, the contact's
+/// histories are cleared; a pair without a bridge is reset.
+std::size_t PaperApart(const Index* apart, std::size_t q0, std::size_t q1, const ParticleArrays& p,
+                       const PairArrays& list, const PaperParams& pp, const PaperLayout& L, const PaperState& st) {
+  const std::ptrdiff_t S = L.stride;
+  double* const hb = st.hist;
+  std::size_t q = q0;
+  for (; q + kN <= q1; q += kN) {
+    const Index* ks = apart + q;
+    HWY_ALIGN Index ia[kN], ib[kN];
+    for (std::size_t l = 0; l < kN; ++l) ia[l] = list.i[ks[l]], ib[l] = list.j[ks[l]];
+    const V3 d = load_idx3(p.x, ib) - load_idx3(p.x, ia);
+    const V ri = load_idx(p.r, ia), rj = load_idx(p.r, ib);
+    const V dist = sqrt(squared_norm(d));
+    const V3 n = select(hn::Gt(dist, splat(0)), V3{d.x / dist, d.y / dist, d.z / dist},
+                        V3{splat(0), splat(0), splat(1)});
+    const V delta = ri + rj - dist;
+    const V r_bridge = splat(2) * (ri * rj / (ri + rj));
+    const V vol = load_idx(hb + L.volume, ks, S), s_rup = load_idx(hb + L.s_rup, ks, S);
+    const M bridged = hn::Gt(vol, zero());  // ContactLaw::bridged
+    const V gap = hn::Neg(delta);
+    const M live = hn::Ne(vol, zero());
+    const M rupture = hn::And(live, hn::Ge(gap, s_rup));
+    const V s = max(gap, splat(pp.s_min));
+    const V fc_live = splat(2 * kPi) * r_bridge * splat(pp.gamma_cos) *
+                      (splat(1) - splat(1) / sqrt(splat(1) + splat(2) * vol / (splat(kPi) * r_bridge * s * s)));
+    const V fc = select(hn::AndNot(rupture, live), fc_live, zero());
+    // a bridged pair: f = F_c n (zero once ruptured), the histories but the bridge's cleared;
+    // one without: everything zero
+    const V3 f = select(bridged, fc * n, zero3());
+    const M holds = hn::AndNot(rupture, bridged);
+    const V vol_new = select(holds, vol, zero()), s_rup_new = select(holds, s_rup, zero());
+    HWY_ALIGN double vn[kN], sn[kN];
+    hn::Store(vol_new, D(), vn);
+    hn::Store(s_rup_new, D(), sn);
+    const unsigned keep = bits(hn::And(holds, hn::Gt(vol_new, zero())));
+    for (std::size_t l = 0; l < kN; ++l) {
+      double* h = hb + S * std::ptrdiff_t(ks[l]);
+      std::memset(h, 0, std::size_t(S) * sizeof(double));
+      h[L.volume] = vn[l];
+      h[L.s_rup] = sn[l];
+      st.active[ks[l]] = std::uint8_t((keep >> l) & 1u);
+    }
+    store_idx3(f, st.f, ks);
+    store_idx3(zero3(), st.arm, ks);
+    store_idx3(zero3(), st.mi, ks);
+    store_idx3(zero3(), st.mj, ks);
+  }
+  return q;
+}
+
 }  // namespace dem::simd::HWY_NAMESPACE
 HWY_AFTER_NAMESPACE();
 
@@ -221,6 +275,7 @@ namespace dem::simd {
 
 HWY_EXPORT(SweepBridged);
 HWY_EXPORT(PaperPairs);
+HWY_EXPORT(PaperApart);
 
 std::size_t sweep_bridged(std::size_t k0, std::size_t k1, const double* x, const PairArrays& list,
                           const std::uint8_t* active, const Touching& out, std::size_t n_touch, Index* apart,
@@ -230,6 +285,12 @@ std::size_t sweep_bridged(std::size_t k0, std::size_t k1, const double* x, const
 std::size_t paper_pairs(const Touching& t, std::size_t q0, std::size_t q1, const ParticleArrays& p,
                         const PaperParams& pp, const PaperLayout& layout, const PaperState& st, double dt) {
   return HWY_DYNAMIC_DISPATCH(PaperPairs)(t, q0, q1, p, pp, layout, st, dt);
+}
+
+std::size_t paper_apart(const Index* apart, std::size_t q0, std::size_t q1, const ParticleArrays& p,
+                        const PairArrays& list, const PaperParams& pp, const PaperLayout& layout,
+                        const PaperState& st) {
+  return HWY_DYNAMIC_DISPATCH(PaperApart)(apart, q0, q1, p, list, pp, layout, st);
 }
 
 }  // namespace dem::simd

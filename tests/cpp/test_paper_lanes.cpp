@@ -193,6 +193,78 @@ TEST(PaperLanes, SameBitsAsScalarOnEveryBranch) {
   });
 }
 
+// ---- pairs apart: a bridge that holds, one that ruptures, a pair without one ---------------------
+
+namespace {
+
+void check_apart(std::uint64_t seed) {
+  const Law::Params pp = Law::make(paper_spec());
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<Real> u(0, 1);
+  constexpr int kPairs = 64;
+  Setup s = make_setup(rng, kPairs, pp);  // then pulled apart
+  int kinds[3] = {0, 0, 0};
+  for (int k = 0; k < kPairs; ++k) {
+    const Index a = s.list.i[k], b = s.list.j[k];
+    Law::History& h = s.hist[k];
+    const int kind = int(u(rng) * 3);  // 0: held; 1: past its rupture gap; 2: no bridge
+    ++kinds[kind];
+    h.b.volume = kind == 2 ? 0.0 : dem::CapillaryPendular::bridge_volume(pp.b, s.p.r[a], s.p.r[b], false);
+    h.b.s_rup = kind == 2 ? 0.0 : dem::CapillaryPendular::rupture_gap(pp.b, h.b.volume);
+    const Real gap = kind == 0 ? h.b.s_rup * u(rng) : kind == 1 ? h.b.s_rup * (1 + u(rng)) : 1e-6 * u(rng);
+    const Vec3 dir = (s.p.x[b] - s.p.x[a]).normalized();
+    s.p.x[b] = s.p.x[a] + (s.p.r[a] + s.p.r[b] + gap) * dir;
+  }
+  // scalar: the engine's apart_pair for an active pair
+  std::vector<Law::History> h_scalar = s.hist;
+  std::vector<Vec3> f_scalar(kPairs);
+  std::vector<std::uint8_t> act_scalar(kPairs);
+  for (int k = 0; k < kPairs; ++k) {
+    const Index a = s.list.i[k], b = s.list.j[k];
+    if (Law::bridged(h_scalar[k])) {
+      const dem::ContactGeometry g = dem::sphere_sphere(s.p.x[a], s.p.x[b], s.p.r[a], s.p.r[b], s.p.v[a],
+                                                        s.p.v[b], s.p.w[a], s.p.w[b], s.list.m_star[k]);
+      f_scalar[k] = Law::eval_separated(g, pp, h_scalar[k]).f;
+      act_scalar[k] = Law::bridged(h_scalar[k]);
+    } else {
+      h_scalar[k] = Law::History{};
+      f_scalar[k].setZero();
+      act_scalar[k] = 0;
+    }
+  }
+  std::vector<Index> order(kPairs + 8);
+  for (int k = 0; k < kPairs; ++k) order[k] = k;
+  std::shuffle(order.begin(), order.begin() + kPairs, rng);
+  auto vd = [](std::vector<Vec3>& a) { return reinterpret_cast<double*>(a.data()); };
+  const dem::simd::ParticleArrays pa{vd(s.p.x), vd(s.p.v), vd(s.p.w), vd(s.p.f), vd(s.p.t),
+                                     s.p.r.data(), s.p.inv_m.data(), s.p.inv_I.data()};
+  const dem::simd::PairArrays pl{s.list.i.data(), s.list.j.data(), s.list.rsum.data(), s.list.m_star.data()};
+  std::vector<Law::History> h_lanes = s.hist;
+  std::vector<Vec3> f(kPairs, Vec3::Constant(-1)), arm(kPairs, Vec3::Constant(-1)), mi(kPairs, Vec3::Constant(-1)),
+      mj(kPairs, Vec3::Constant(-1));
+  std::vector<std::uint8_t> active(kPairs, 1);
+  const dem::simd::PaperState ps{reinterpret_cast<double*>(h_lanes.data()), vd(f), vd(arm), vd(mi), vd(mj),
+                                 active.data()};
+  ASSERT_EQ(dem::simd::paper_apart(order.data(), 0, kPairs, pa, pl, Kernel::params(pp), Kernel::layout(), ps),
+            std::size_t(kPairs));
+  for (int k = 0; k < kPairs; ++k) {
+    EXPECT_EQ(active[k], act_scalar[k]) << k;
+    EXPECT_TRUE(same_bits(&h_lanes[k], &h_scalar[k], sizeof(Law::History))) << "pair " << k << ": the history";
+    EXPECT_TRUE(same_bits(f[k].data(), f_scalar[k].data(), sizeof(Vec3)))
+        << "pair " << k << ": F " << f[k].transpose() << " vs " << f_scalar[k].transpose();
+    for (const Vec3* z : {&arm[k], &mi[k], &mj[k]}) EXPECT_TRUE(same_bits(z->data(), Vec3::Zero().eval().data(), sizeof(Vec3)));
+  }
+  EXPECT_GT(kinds[0] * kinds[1] * kinds[2], 0) << "every kind of apart pair";
+}
+
+}  // namespace
+
+TEST(PaperLanes, ApartPairsSameBitsAsScalar) {
+  for_each_lane_target([] {
+    for (std::uint64_t seed = 1; seed <= 20; ++seed) check_apart(seed);
+  });
+}
+
 // ---- the whole bridge-law pair pass: lanes + scalar tails against the scalar law alone ----------
 
 namespace {
