@@ -61,5 +61,9 @@ add_executable(bench_dense bench/bench_dense.cpp)
 target_link_libraries(bench_dense PRIVATE demcore CLI11::CLI11)
 target_compile_definitions(bench_dense PRIVATE DEM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
+add_executable(bench_bonds bench/bench_bonds.cpp)
+target_link_libraries(bench_bonds PRIVATE demcore CLI11::CLI11)
+target_compile_definitions(bench_bonds PRIVATE DEM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+
 enable_testing()
 add_subdirectory(tests/cpp)
