@@ -6,7 +6,8 @@
 // particle moves with a random velocity and spin (--speed m/s, --spin rad/s); a step drifts the
 // positions by v dt (untimed) and times apply (the bond update, the failure check, the break log
 // and the gather onto the particles). Prints ns per bond per step, best of --repeat, at each
-// thread count, and a hash of the bonds' and particles' final state (forces, torques, bond loads,
+// thread count, in wall time and in the process's CPU time (all threads; on a shared machine the
+// CPU time of one thread is the steadier figure), and a hash of the bonds' and particles' final state (forces, torques, bond loads,
 // break log), so two builds can be compared bit for bit. Not a test: it asserts nothing.
 #include <omp.h>
 
@@ -16,6 +17,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -96,8 +98,15 @@ std::uint64_t fnv(std::uint64_t h, const void* data, std::size_t n) {
   return h;
 }
 
+double cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
+
 struct Result {
   double ns_per_bond_step = 1e300;
+  double cpu_ns_per_bond_step = 1e300;
   std::uint64_t hash = 0;
   long intact = 0;
   std::size_t breaks = 0;
@@ -108,26 +117,31 @@ Result run_once(const dem::Particles& p0, const dem::BondSet& b0, int threads, l
   omp_set_num_threads(threads);
   dem::Particles p = p0;
   dem::BondSet b = b0;
-  double t = 0;
+  double t = 0, cpu = 0;
   for (long s = 0; s < warm + steps; ++s) {
     for (std::size_t i = 0; i < p.size(); ++i) {
       p.x[i] += dt * p.v[i];
       p.f[i].setZero();
       p.t[i].setZero();
     }
-    const double t0 = omp_get_wtime();
+    const double c0 = cpu_seconds(), t0 = omp_get_wtime();
     b.apply(p, dt, dt * Real(s + 1), s + 1, 1.2e-3);
-    if (s >= warm) t += omp_get_wtime() - t0;
+    if (s >= warm) {
+      t += omp_get_wtime() - t0;
+      cpu += cpu_seconds() - c0;
+    }
   }
   Result r;
   r.ns_per_bond_step = 1e9 * t / (double(b.size()) * double(steps));
+  r.cpu_ns_per_bond_step = 1e9 * cpu / (double(b.size()) * double(steps));
   std::uint64_t h = 1469598103934665603ull;
   h = fnv(h, p.f.data(), p.f.size() * sizeof(Vec3));
   h = fnv(h, p.t.data(), p.t.size() * sizeof(Vec3));
-  for (std::size_t k = 0; k < b.size(); ++k) {
-    const Real fn = b.fn(k), mt = b.mt(k);
-    const Vec3 fs = b.fs(k), mb = b.mb(k);
-    const auto st = std::uint8_t(b.state(k));
+  const dem::BondSet& cb = b;
+  for (std::size_t k = 0; k < cb.size(); ++k) {
+    const Real fn = cb.fn(k), mt = cb.mt(k);
+    const Vec3 fs = cb.fs(k), mb = cb.mb(k);
+    const auto st = std::uint8_t(cb.state(k));
     h = fnv(h, &fn, sizeof fn);
     h = fnv(h, &mt, sizeof mt);
     h = fnv(h, fs.data(), sizeof(Vec3));
@@ -197,15 +211,18 @@ int main(int argc, char** argv) {
              "best of {}, SIMD target {}\n",
              p.size(), bonds.size(), 2.0 * bonds.size() / p.size(), warm, steps, repeat,
              dem::simd::name(dem::simd::active()));
-  fmt::print("{:>7} {:>14} {:>8} {:>8} {:>18}\n", "threads", "ns/bond/step", "intact", "breaks", "state hash");
+  fmt::print("{:>7} {:>14} {:>14} {:>8} {:>8} {:>18}\n", "threads", "ns/bond/step", "cpu ns/b/st", "intact",
+             "breaks", "state hash");
   for (int th : thread_counts) {
     Result best;
     for (int k = 0; k < repeat; ++k) {
       const Result r = run_once(p, bonds, th, warm, steps, dt);
+      const double cpu_best = std::min(best.cpu_ns_per_bond_step, r.cpu_ns_per_bond_step);
       if (r.ns_per_bond_step < best.ns_per_bond_step) best = r;
+      best.cpu_ns_per_bond_step = cpu_best;  // each column its own best
     }
-    fmt::print("{:>7} {:>14.2f} {:>8} {:>8} {:>18x}\n", th, best.ns_per_bond_step, best.intact, best.breaks,
-               best.hash);
+    fmt::print("{:>7} {:>14.2f} {:>14.2f} {:>8} {:>8} {:>18x}\n", th, best.ns_per_bond_step,
+               best.cpu_ns_per_bond_step, best.intact, best.breaks, best.hash);
     std::fflush(stdout);
   }
   return 0;
