@@ -42,7 +42,7 @@ list(FILTER DEM_LIB_SOURCES EXCLUDE REGEX "solver/app/")
 add_library(demcore STATIC ${DEM_LIB_SOURCES})
 # The targets the kernels are compiled for: AVX-512 (AVX3), AVX2, SSE4 and the baseline; SSSE3
 # and AVX3_DL would add code without a kernel that uses their instructions.
-set_source_files_properties(solver/simd/kernels.cpp PROPERTIES
+set_source_files_properties(solver/simd/kernels.cpp solver/simd/bond_kernels.cpp PROPERTIES
   COMPILE_DEFINITIONS "HWY_DISABLED_TARGETS=(HWY_SSSE3|HWY_AVX3_DL)")
 add_dependencies(demcore dem_revision)
 target_include_directories(demcore PUBLIC solver ${CMAKE_BINARY_DIR}/generated)

@@ -91,17 +91,24 @@ class BondSet {
   /// Checkpoint state (the spec is the scene's and is not stored).
   template <class A>
   void state(A& a) {
+    // F_s and M_b are stored as one Vec3 per bond (the layout before the state went to arrays)
+    std::vector<Vec3> fs, mb;
+    if constexpr (!A::kLoading) fs = fs_.rows(), mb = mb_.rows();
     a.io(a_); a.io(b_); a.io(id_a_); a.io(id_b_); a.io(rb_); a.io(l0_); a.io(fn_); a.io(mt_);
-    a.io(fs_); a.io(mb_); a.io(state_); a.io(f_); a.io(ma_); a.io(mb_end_); a.io(sig_); a.io(tau_);
+    a.io(fs); a.io(mb); a.io(state_); a.io(f_); a.io(ma_); a.io(mb_end_); a.io(sig_); a.io(tau_);
     a.io(intact_); a.io(n_tension_); a.io(n_shear_); a.io(breaks_);
-    if constexpr (A::kLoading) indexed_n_ = 0;  // per-particle lists rebuilt on first use
+    if constexpr (A::kLoading) {
+      fs_.assign(fs);
+      mb_.assign(mb);
+      indexed_n_ = 0;  // per-particle lists and stiffnesses rebuilt on first use
+    }
   }
 
   // per-bond state, in creation order (read by tests and output)
   Real fn(std::size_t k) const { return fn_[k]; }
-  Vec3 fs(std::size_t k) const { return fs_[k]; }
+  Vec3 fs(std::size_t k) const { return fs_.row(k); }
   Real mt(std::size_t k) const { return mt_[k]; }
-  Vec3 mb(std::size_t k) const { return mb_[k]; }
+  Vec3 mb(std::size_t k) const { return mb_.row(k); }
   Real radius(std::size_t k) const { return rb_[k]; }
   Real length0(std::size_t k) const { return l0_[k]; }
   BreakMode state(std::size_t k) const { return state_[k]; }
@@ -110,21 +117,46 @@ class BondSet {
   Real kt(std::size_t k) const { return kn(k) / spec_.stiffness_ratio; }
 
  private:
-  void index();  // per-particle lists of bonds (CSR), rebuilt after a re-sort
+  /// Three components in three arrays (the lanes load consecutive bonds' x, y and z).
+  struct Vec3Arrays {
+    std::vector<Real> c[3];
+    Vec3 row(std::size_t k) const { return {c[0][k], c[1][k], c[2][k]}; }
+    void set(std::size_t k, const Vec3& v) {
+      for (int a = 0; a < 3; ++a) c[a][k] = v[a];
+    }
+    void push_back(const Vec3& v) {
+      for (int a = 0; a < 3; ++a) c[a].push_back(v[a]);
+    }
+    std::vector<Vec3> rows() const {
+      std::vector<Vec3> out(c[0].size());
+      for (std::size_t k = 0; k < out.size(); ++k) out[k] = row(k);
+      return out;
+    }
+    void assign(const std::vector<Vec3>& v) {
+      for (int a = 0; a < 3; ++a) c[a].resize(v.size());
+      for (std::size_t k = 0; k < v.size(); ++k) set(k, v[k]);
+    }
+  };
+
+  void index();  // per-particle lists of bonds (CSR) and stiffnesses, rebuilt after a re-sort
+  /// The update and failure check of intact bond k (the lane kernel's scalar form); true when it broke.
+  bool update_one(const Particles& p, std::size_t k, Real dt);
 
   BondSpec spec_;
   std::vector<Index> a_, b_;
   std::vector<std::int64_t> id_a_, id_b_;
   std::vector<Real> rb_, l0_, fn_, mt_;
-  std::vector<Vec3> fs_, mb_;
+  Vec3Arrays fs_, mb_;
+  std::vector<Real> kn_, kt_;  // Y_b / L_0 and k_n / psi, from l0_ (not stored)
   std::vector<BreakMode> state_;
   // this step's action on each end, for the gather
   std::vector<Vec3> f_, ma_, mb_end_;
-  std::vector<std::uint8_t> now_;  // broke in this step
+  std::vector<std::uint8_t> now_;  // broke in this step (reset when logged)
+  std::vector<Index> defer_;       // bonds the lane kernel left to the scalar update
   std::vector<Real> sig_, tau_;    // the stresses that broke it
-  // CSR: bonds of particle i are first_[i]..first_[i+1] in list_ (as end a) and
-  // second_[i]..second_[i+1] in list2_ (as end b)
-  std::vector<Index> first_, list_, second_, list2_;
+  // CSR: the bond ends of particle i are ends_[start_[i]..start_[i+1]), each 2 k + e for end e
+  // (0: a, 1: b) of bond k; first its ends a, then its ends b, each in ascending k
+  std::vector<Index> start_, ends_;
   std::size_t indexed_n_ = 0;
   long intact_ = 0, n_tension_ = 0, n_shear_ = 0;
   std::vector<BondBreak> breaks_;

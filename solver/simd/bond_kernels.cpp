@@ -1,0 +1,283 @@
+// The parallel bonds' lane kernel of simd/bond_kernels.hpp, compiled once per x86-64 target by
+// Google Highway (foreach_target.h re-includes this file) and chosen at run time with the other
+// lane kernels (simd/kernels.cpp sets the target).
+//
+// A lane performs, per bond, exactly the IEEE operations of BondSet's scalar update
+// (bonds/parallel_bond.cpp, update_one) in the same order: -ffp-contract=off keeps products and
+// sums apart, sqrt and division are correctly rounded on every target, and each branch is
+// computed on both sides and selected. The rare branches run only when a lane takes them: the
+// root of rotate_into_plane (an axis turned by more than ~0.2 degrees in a step) and a break. A
+// batch with a half turn of 1e-3 rad or more (std::cos and std::sin) goes back to the caller's
+// scalar update whole: a call in the loop would make every vector register spill around it.
+#undef HWY_TARGET_INCLUDE
+#define HWY_TARGET_INCLUDE "simd/bond_kernels.cpp"
+#include <hwy/foreach_target.h>  // IWYU pragma: keep
+#include <hwy/highway.h>
+
+#include <cstring>
+
+#include "simd/bond_kernels.hpp"
+#include "simd/dispatch.hpp"
+
+HWY_BEFORE_NAMESPACE();
+namespace dem::simd::HWY_NAMESPACE {
+namespace hn = hwy::HWY_NAMESPACE;
+
+namespace {
+
+using D = hn::ScalableTag<double>;
+using V = hn::Vec<D>;
+using M = hn::Mask<D>;
+constexpr std::size_t kN = hn::MaxLanes(D());
+static_assert(kN <= std::size_t(kMaxWidth), "a batch is at most kMaxWidth lanes");
+
+HWY_INLINE V splat(double x) { return hn::Set(D(), x); }
+HWY_INLINE V zero() { return hn::Zero(D()); }
+HWY_INLINE V select(M m, V a, V b) { return hn::IfThenElse(m, a, b); }
+HWY_INLINE unsigned bits(M m) {
+  std::uint8_t b[8] = {};
+  hn::StoreMaskBits(D(), m, b);
+  return unsigned(b[0]);
+}
+
+struct V3 {
+  V x, y, z;
+};
+HWY_INLINE V3 operator+(const V3& a, const V3& b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
+HWY_INLINE V3 operator-(const V3& a, const V3& b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+HWY_INLINE V3 operator*(V s, const V3& a) { return {s * a.x, s * a.y, s * a.z}; }
+HWY_INLINE V3 operator*(const V3& a, V s) { return {a.x * s, a.y * s, a.z * s}; }
+HWY_INLINE V3 operator/(const V3& a, V s) { return {a.x / s, a.y / s, a.z / s}; }
+/// Eigen's order for a 3-vector: (x0 y0 + x1 y1) + x2 y2.
+HWY_INLINE V dot(const V3& a, const V3& b) { return (a.x * b.x + a.y * b.y) + a.z * b.z; }
+HWY_INLINE V squared_norm(const V3& a) { return dot(a, a); }
+HWY_INLINE V3 cross(const V3& a, const V3& b) {
+  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+HWY_INLINE V3 select(M m, const V3& a, const V3& b) {
+  return {select(m, a.x, b.x), select(m, a.y, b.y), select(m, a.z, b.z)};
+}
+HWY_INLINE V3 zero3() { return {zero(), zero(), zero()}; }
+
+HWY_INLINE V3 load3(double* const c[3], std::size_t k) {
+  return {hn::LoadU(D(), c[0] + k), hn::LoadU(D(), c[1] + k), hn::LoadU(D(), c[2] + k)};
+}
+HWY_INLINE void store3(const V3& v, double* const c[3], std::size_t k) {
+  hn::StoreU(v.x, D(), c[0] + k);
+  hn::StoreU(v.y, D(), c[1] + k);
+  hn::StoreU(v.z, D(), c[2] + k);
+}
+/// kN consecutive Vec3 (3 doubles each) from base.
+HWY_INLINE void store_rows(const V3& v, double* base) { hn::StoreInterleaved3(v.x, v.y, v.z, D(), base); }
+
+// The Vec3 base[id[l]] per lane, as simd/kernels.cpp loads it: masked 256-bit loads and a
+// transpose on AVX-512 and AVX2 (faster than the hardware gather), a stack array elsewhere.
+#if HWY_TARGET == HWY_AVX3
+
+HWY_INLINE V3 load_idx3(const double* b, const Index* id) {
+  auto row = [&](int l) { return _mm256_maskz_loadu_pd(0x7, b + 3 * std::ptrdiff_t(id[l])); };
+  const __m512d t0 = _mm512_insertf64x4(_mm512_castpd256_pd512(row(0)), row(2), 1);
+  const __m512d t1 = _mm512_insertf64x4(_mm512_castpd256_pd512(row(1)), row(3), 1);
+  const __m512d t2 = _mm512_insertf64x4(_mm512_castpd256_pd512(row(4)), row(6), 1);
+  const __m512d t3 = _mm512_insertf64x4(_mm512_castpd256_pd512(row(5)), row(7), 1);
+  const __m512d u0 = _mm512_unpacklo_pd(t0, t1), u1 = _mm512_unpackhi_pd(t0, t1);
+  const __m512d u2 = _mm512_unpacklo_pd(t2, t3), u3 = _mm512_unpackhi_pd(t2, t3);
+  return {V{_mm512_shuffle_f64x2(u0, u2, 0x88)}, V{_mm512_shuffle_f64x2(u1, u3, 0x88)},
+          V{_mm512_shuffle_f64x2(u0, u2, 0xDD)}};
+}
+
+#elif HWY_TARGET == HWY_AVX2
+
+HWY_INLINE V3 load_idx3(const double* b, const Index* id) {
+  const __m256i m3 = _mm256_setr_epi64x(-1, -1, -1, 0);
+  auto row = [&](int l) { return _mm256_maskload_pd(b + 3 * std::ptrdiff_t(id[l]), m3); };
+  const __m256d r0 = row(0), r1 = row(1), r2 = row(2), r3 = row(3);
+  const __m256d t0 = _mm256_unpacklo_pd(r0, r1), t1 = _mm256_unpackhi_pd(r0, r1);
+  const __m256d t2 = _mm256_unpacklo_pd(r2, r3), t3 = _mm256_unpackhi_pd(r2, r3);
+  return {V{_mm256_permute2f128_pd(t0, t2, 0x20)}, V{_mm256_permute2f128_pd(t1, t3, 0x20)},
+          V{_mm256_permute2f128_pd(t0, t2, 0x31)}};
+}
+
+#else
+
+HWY_INLINE V3 load_idx3(const double* base, const Index* id) {
+  HWY_ALIGN double a[3 * kN];
+  for (std::size_t l = 0; l < kN; ++l) std::memcpy(a + 3 * l, base + 3 * std::ptrdiff_t(id[l]), 3 * sizeof(double));
+  V3 r;
+  hn::LoadInterleaved3(D(), a, r.x, r.y, r.z);
+  return r;
+}
+
+#endif
+
+/// detail::rotate_into_plane, per lane; the root branch only when a lane takes it.
+HWY_INLINE V3 rotate_into_plane(const V3& s, const V3& n) {
+  const V len2 = squared_norm(s);
+  const V sn = dot(s, n);
+  const V3 p = s - sn * n;
+  const V x = sn * sn / len2;
+  const V3 by_series = p * (splat(1) + x * (splat(0.5) + splat(0.375) * x));
+  const M series = hn::Lt(x, splat(1e-5));  // false where len2 = 0 (x is NaN)
+  if (hn::AllTrue(D(), series)) return by_series;
+  const M kept = hn::Eq(len2, splat(0));
+  V3 rest = zero3();
+  if (!hn::AllTrue(D(), hn::Or(kept, series))) {
+    const V p2 = squared_norm(p);
+    const V3 by_root = p * hn::Sqrt(len2 / p2);
+    rest = select(hn::Le(p2, splat(1e-30) * len2), zero3(), by_root);
+  }
+  return select(kept, s, select(series, by_series, rest));
+}
+
+/// v turned by the half angle (c = cos, sn = sin) about nm: c v + sn nm x v.
+HWY_INLINE V3 spin(V c, V sn, const V3& nm, const V3& v) { return c * v + sn * cross(nm, v); }
+
+/// The update of one batch of bonds k..k+kN-1, the intact ones (live) written, the others
+/// written zero (they are zero already); false, and nothing written, where a half turn needs
+/// std::cos and std::sin.
+HWY_INLINE bool update_batch(const BondArrays& b, const double* xp, const double* vp, const double* wp,
+                             std::size_t k, M live, bool all_live, V dts, V half_dt) {
+  const Index* ia = b.a + k;
+  const Index* ib = b.b + k;
+  const V3 xi = load_idx3(xp, ia), xj = load_idx3(xp, ib);
+  const V3 vi = load_idx3(vp, ia), vj = load_idx3(vp, ib);
+  const V3 wi = load_idx3(wp, ia), wj = load_idx3(wp, ib);
+  // end-of-step and mid-step axes
+  const V3 d = xj - xi;
+  const V len = hn::Sqrt(squared_norm(d));
+  const V3 n = d / len;
+  const V3 dm = d - half_dt * (vj - vi);
+  const V len_m = hn::Sqrt(squared_norm(dm));
+  const V3 nm = dm / len_m;
+  const V3 wsum = wi + wj;
+  const V half = splat(0.25) * dot(wsum, nm) * dts;
+  const M series = hn::Lt(hn::Abs(half), splat(1e-3));
+  if (!hn::AllTrue(D(), hn::Or(series, hn::Not(live)))) return false;  // a turn of 1e-3 rad or more
+  V3 fs = rotate_into_plane(load3(b.fs, k), nm);
+  V3 mb = rotate_into_plane(load3(b.mb, k), nm);
+  const V h2 = half * half;
+  const V c = splat(1) - h2 * (splat(0.5) - h2 * splat(1.0 / 24));
+  const V sn = half * (splat(1) - h2 * (splat(1.0 / 6) - h2 * splat(1.0 / 120)));
+  // no turn where half = 0 (c v + 0 nm x v would turn a -0 into +0)
+  const M turn = hn::Ne(half, zero());
+  const bool all_turn = hn::AllTrue(D(), turn);
+  fs = all_turn ? spin(c, sn, nm, fs) : select(turn, spin(c, sn, nm, fs), fs);
+  mb = all_turn ? spin(c, sn, nm, mb) : select(turn, spin(c, sn, nm, mb), mb);
+  // increments in the mid-step frame
+  const V3 vrel = (vi - vj) + cross(wsum, (splat(0.5) * len_m) * nm);
+  const V vn = dot(vrel, nm);
+  const V3 vs = vrel - vn * nm;
+  const V3 wrel = wi - wj;
+  const V wn = dot(wrel, nm);
+  const V3 wt = wrel - wn * nm;
+  const V r = hn::LoadU(D(), b.r + k), r2 = r * r;
+  const V area = splat(kPi) * r2, inertia = splat(0.25 * kPi) * r2 * r2, polar = splat(2) * inertia;
+  const V kn = hn::LoadU(D(), b.kn + k), kt = hn::LoadU(D(), b.kt + k);
+  const V fn = hn::LoadU(D(), b.fn + k) + kn * area * vn * dts;
+  fs = fs - kt * area * vs * dts;
+  const V mt = hn::LoadU(D(), b.mt + k) - kt * polar * wn * dts;
+  mb = mb - kn * inertia * wt * dts;
+  fs = all_turn ? spin(c, sn, nm, fs) : select(turn, spin(c, sn, nm, fs), fs);
+  mb = all_turn ? spin(c, sn, nm, mb) : select(turn, spin(c, sn, nm, mb), mb);
+  fs = rotate_into_plane(fs, n);
+  mb = rotate_into_plane(mb, n);
+  const V3 lever = (splat(0.5) * len) * cross(n, fs);
+  const V3 m = mt * n + mb;
+  const V3 f = fs - fn * n, ma = m + lever, mbe = lever - m;
+  if (all_live) {
+    hn::StoreU(fn, D(), b.fn + k);
+    hn::StoreU(mt, D(), b.mt + k);
+    store3(fs, b.fs, k);
+    store3(mb, b.mb, k);
+    store_rows(f, b.f + 3 * k);
+    store_rows(ma, b.ma + 3 * k);
+    store_rows(mbe, b.mb_end + 3 * k);
+  } else {
+    hn::StoreU(select(live, fn, zero()), D(), b.fn + k);
+    hn::StoreU(select(live, mt, zero()), D(), b.mt + k);
+    store3(select(live, fs, zero3()), b.fs, k);
+    store3(select(live, mb, zero3()), b.mb, k);
+    store_rows(select(live, f, zero3()), b.f + 3 * k);
+    store_rows(select(live, ma, zero3()), b.ma + 3 * k);
+    store_rows(select(live, mbe, zero3()), b.mb_end + 3 * k);
+  }
+  return true;
+}
+
+/// The failure check of the batch k..k+kN-1 just updated: a bond over its strength in tension
+/// (sigma) or shear (tau) breaks, its mode the larger one, its loads and action zeroed.
+HWY_INLINE bool check_batch(const BondArrays& b, std::size_t k, M live, V sb) {
+  const V r = hn::LoadU(D(), b.r + k), r2 = r * r;
+  const V area = splat(kPi) * r2, inertia = splat(0.25 * kPi) * r2 * r2, polar = splat(2) * inertia;
+  const V fn = hn::LoadU(D(), b.fn + k), mt = hn::LoadU(D(), b.mt + k);
+  const V sigma = hn::Neg(fn) / area + hn::Sqrt(squared_norm(load3(b.mb, k))) * r / inertia;
+  const V shear = hn::Sqrt(squared_norm(load3(b.fs, k))) / area + hn::Abs(mt) * r / polar;
+  const M brk = hn::And(live, hn::Or(hn::Ge(sigma, sb), hn::Ge(shear, sb)));
+  if (hn::AllFalse(D(), brk)) return false;
+  HWY_ALIGN double sg[kN], ta[kN];
+  hn::Store(sigma, D(), sg);
+  hn::Store(shear, D(), ta);
+  const unsigned mask = bits(brk);
+  for (std::size_t l = 0; l < kN; ++l) {
+    if (!((mask >> l) & 1u)) continue;
+    const std::size_t kk = k + l;
+    b.state[kk] = sg[l] >= ta[l] ? 1 : 2;  // BreakMode::Tension : BreakMode::Shear
+    b.now[kk] = 1;
+    b.sig[kk] = sg[l];
+    b.tau[kk] = ta[l];
+    b.fn[kk] = b.mt[kk] = 0;
+    for (int a = 0; a < 3; ++a) {
+      b.fs[a][kk] = b.mb[a][kk] = 0;
+      b.f[3 * kk + a] = b.ma[3 * kk + a] = b.mb_end[3 * kk + a] = 0;
+    }
+  }
+  return true;
+}
+
+/// Bit l set where state[l] is BreakMode::Intact (0; the others are 1 and 2), l < kN: one load,
+/// a byte's "not zero" in its low bit, the low bits gathered by a multiplication.
+HWY_INLINE std::uint8_t intact_bits(const std::uint8_t* state) {
+  std::uint64_t w = 0;
+  std::memcpy(&w, state, kN);
+  const std::uint64_t nonzero = (w | (w >> 1)) & 0x0101010101010101ull;
+  return std::uint8_t(~((nonzero * 0x0102040810204080ull) >> 56) & ((1u << kN) - 1u));
+}
+
+}  // namespace
+
+std::size_t BondUpdate(const BondArrays& b, const double* xp, const double* vp, const double* wp,
+                       std::size_t k0, std::size_t k1, double dt, double strength, bool& broke,
+                       Index* deferred, std::size_t& n_deferred) {
+  const V dts = splat(dt), half_dt = splat(0.5 * dt), sb = splat(strength);
+  constexpr std::uint8_t kAll = std::uint8_t((1u << kN) - 1u);
+  std::size_t k = k0;
+  for (; k + kN <= k1; k += kN) {
+    const std::uint8_t live_bits = intact_bits(b.state + k);
+    if (live_bits == 0) continue;  // every bond of the batch broken: nothing acts, nothing changes
+    const M live = hn::LoadMaskBits(D(), &live_bits);
+    if (update_batch(b, xp, vp, wp, k, live, live_bits == kAll, dts, half_dt)) {
+      broke |= check_batch(b, k, live, sb);
+    } else {  // std::cos and std::sin: the caller's scalar update
+      for (std::size_t l = 0; l < kN; ++l)
+        if ((live_bits >> l) & 1u) deferred[n_deferred++] = Index(k + l);
+    }
+  }
+  return k;
+}
+
+}  // namespace dem::simd::HWY_NAMESPACE
+HWY_AFTER_NAMESPACE();
+
+#if HWY_ONCE
+namespace dem::simd {
+
+HWY_EXPORT(BondUpdate);
+
+std::size_t bond_update(const BondArrays& b, const double* x, const double* v, const double* w,
+                        std::size_t k0, std::size_t k1, double dt, double strength, bool& broke,
+                        Index* deferred, std::size_t& n_deferred) {
+  return HWY_DYNAMIC_DISPATCH(BondUpdate)(b, x, v, w, k0, k1, dt, strength, broke, deferred, n_deferred);
+}
+
+}  // namespace dem::simd
+#endif  // HWY_ONCE
