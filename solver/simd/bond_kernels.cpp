@@ -18,47 +18,13 @@
 
 #include "simd/bond_kernels.hpp"
 #include "simd/dispatch.hpp"
+#include "simd/lanes-inl.hpp"
 
 HWY_BEFORE_NAMESPACE();
 namespace dem::simd::HWY_NAMESPACE {
-namespace hn = hwy::HWY_NAMESPACE;
-
 namespace {
 
-using D = hn::ScalableTag<double>;
-using V = hn::Vec<D>;
-using M = hn::Mask<D>;
-constexpr std::size_t kN = hn::MaxLanes(D());
-static_assert(kN <= std::size_t(kMaxWidth), "a batch is at most kMaxWidth lanes");
-
-HWY_INLINE V splat(double x) { return hn::Set(D(), x); }
-HWY_INLINE V zero() { return hn::Zero(D()); }
-HWY_INLINE V select(M m, V a, V b) { return hn::IfThenElse(m, a, b); }
-HWY_INLINE unsigned bits(M m) {
-  std::uint8_t b[8] = {};
-  hn::StoreMaskBits(D(), m, b);
-  return unsigned(b[0]);
-}
-
-struct V3 {
-  V x, y, z;
-};
-HWY_INLINE V3 operator+(const V3& a, const V3& b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
-HWY_INLINE V3 operator-(const V3& a, const V3& b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
-HWY_INLINE V3 operator*(V s, const V3& a) { return {s * a.x, s * a.y, s * a.z}; }
-HWY_INLINE V3 operator*(const V3& a, V s) { return {a.x * s, a.y * s, a.z * s}; }
 HWY_INLINE V3 operator/(const V3& a, V s) { return {a.x / s, a.y / s, a.z / s}; }
-/// Eigen's order for a 3-vector: (x0 y0 + x1 y1) + x2 y2.
-HWY_INLINE V dot(const V3& a, const V3& b) { return (a.x * b.x + a.y * b.y) + a.z * b.z; }
-HWY_INLINE V squared_norm(const V3& a) { return dot(a, a); }
-HWY_INLINE V3 cross(const V3& a, const V3& b) {
-  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
-}
-HWY_INLINE V3 select(M m, const V3& a, const V3& b) {
-  return {select(m, a.x, b.x), select(m, a.y, b.y), select(m, a.z, b.z)};
-}
-HWY_INLINE V3 zero3() { return {zero(), zero(), zero()}; }
-
 HWY_INLINE V3 load3(double* const c[3], std::size_t k) {
   return {hn::LoadU(D(), c[0] + k), hn::LoadU(D(), c[1] + k), hn::LoadU(D(), c[2] + k)};
 }
@@ -66,67 +32,6 @@ HWY_INLINE void store3(const V3& v, double* const c[3], std::size_t k) {
   hn::StoreU(v.x, D(), c[0] + k);
   hn::StoreU(v.y, D(), c[1] + k);
   hn::StoreU(v.z, D(), c[2] + k);
-}
-/// kN consecutive Vec3 (3 doubles each) from base.
-HWY_INLINE void store_rows(const V3& v, double* base) { hn::StoreInterleaved3(v.x, v.y, v.z, D(), base); }
-
-// The Vec3 base[id[l]] per lane, as simd/kernels.cpp loads it: masked 256-bit loads and a
-// transpose on AVX-512 and AVX2 (faster than the hardware gather), a stack array elsewhere.
-#if HWY_TARGET == HWY_AVX3
-
-HWY_INLINE V3 load_idx3(const double* b, const Index* id) {
-  auto row = [&](int l) { return _mm256_maskz_loadu_pd(0x7, b + 3 * std::ptrdiff_t(id[l])); };
-  const __m512d t0 = _mm512_insertf64x4(_mm512_castpd256_pd512(row(0)), row(2), 1);
-  const __m512d t1 = _mm512_insertf64x4(_mm512_castpd256_pd512(row(1)), row(3), 1);
-  const __m512d t2 = _mm512_insertf64x4(_mm512_castpd256_pd512(row(4)), row(6), 1);
-  const __m512d t3 = _mm512_insertf64x4(_mm512_castpd256_pd512(row(5)), row(7), 1);
-  const __m512d u0 = _mm512_unpacklo_pd(t0, t1), u1 = _mm512_unpackhi_pd(t0, t1);
-  const __m512d u2 = _mm512_unpacklo_pd(t2, t3), u3 = _mm512_unpackhi_pd(t2, t3);
-  return {V{_mm512_shuffle_f64x2(u0, u2, 0x88)}, V{_mm512_shuffle_f64x2(u1, u3, 0x88)},
-          V{_mm512_shuffle_f64x2(u0, u2, 0xDD)}};
-}
-
-#elif HWY_TARGET == HWY_AVX2
-
-HWY_INLINE V3 load_idx3(const double* b, const Index* id) {
-  const __m256i m3 = _mm256_setr_epi64x(-1, -1, -1, 0);
-  auto row = [&](int l) { return _mm256_maskload_pd(b + 3 * std::ptrdiff_t(id[l]), m3); };
-  const __m256d r0 = row(0), r1 = row(1), r2 = row(2), r3 = row(3);
-  const __m256d t0 = _mm256_unpacklo_pd(r0, r1), t1 = _mm256_unpackhi_pd(r0, r1);
-  const __m256d t2 = _mm256_unpacklo_pd(r2, r3), t3 = _mm256_unpackhi_pd(r2, r3);
-  return {V{_mm256_permute2f128_pd(t0, t2, 0x20)}, V{_mm256_permute2f128_pd(t1, t3, 0x20)},
-          V{_mm256_permute2f128_pd(t0, t2, 0x31)}};
-}
-
-#else
-
-HWY_INLINE V3 load_idx3(const double* base, const Index* id) {
-  HWY_ALIGN double a[3 * kN];
-  for (std::size_t l = 0; l < kN; ++l) std::memcpy(a + 3 * l, base + 3 * std::ptrdiff_t(id[l]), 3 * sizeof(double));
-  V3 r;
-  hn::LoadInterleaved3(D(), a, r.x, r.y, r.z);
-  return r;
-}
-
-#endif
-
-/// detail::rotate_into_plane, per lane; the root branch only when a lane takes it.
-HWY_INLINE V3 rotate_into_plane(const V3& s, const V3& n) {
-  const V len2 = squared_norm(s);
-  const V sn = dot(s, n);
-  const V3 p = s - sn * n;
-  const V x = sn * sn / len2;
-  const V3 by_series = p * (splat(1) + x * (splat(0.5) + splat(0.375) * x));
-  const M series = hn::Lt(x, splat(1e-5));  // false where len2 = 0 (x is NaN)
-  if (hn::AllTrue(D(), series)) return by_series;
-  const M kept = hn::Eq(len2, splat(0));
-  V3 rest = zero3();
-  if (!hn::AllTrue(D(), hn::Or(kept, series))) {
-    const V p2 = squared_norm(p);
-    const V3 by_root = p * hn::Sqrt(len2 / p2);
-    rest = select(hn::Le(p2, splat(1e-30) * len2), zero3(), by_root);
-  }
-  return select(kept, s, select(series, by_series, rest));
 }
 
 /// v turned by the half angle (c = cos, sn = sin) about nm: c v + sn nm x v.

@@ -204,7 +204,9 @@ HWY_INLINE V3 rotate_into_plane(const V3& s, const V3& n) {
   const V3 p = s - sn * n;
   const V x = sn * sn / len2;
   const V3 by_series = p * (splat(1) + x * (splat(0.5) + splat(0.375) * x));
-  const M kept = hn::Eq(len2, splat(0)), series = hn::Lt(x, splat(1e-5));
+  const M series = hn::Lt(x, splat(1e-5));  // false where len2 = 0 (x is NaN)
+  if (hn::AllTrue(D(), series)) return by_series;
+  const M kept = hn::Eq(len2, splat(0));
   V3 rest = zero3();
   if (!hn::AllTrue(D(), hn::Or(kept, series))) {
     const V p2 = squared_norm(p);
