@@ -409,7 +409,9 @@ class Engine final : public EngineBase {
     pair_pass(s, dt);  // without bridges it gathers the pair forces too
     t0 = omp_get_wtime();
     times_.pairs += t0 - t1;
-    if constexpr (Law::kReachesBeyondContact) gather(s);
+    if constexpr (Law::kReachesBeyondContact) {
+      if (!gathered_) gather(s);
+    }
     wall_pass(s, dt);
     if constexpr (Law::kMoments) apply_moments(s, dt);
     t1 = omp_get_wtime();
@@ -438,8 +440,12 @@ class Engine final : public EngineBase {
     const Particles& p = s.p;
     const std::size_t np = list_.size();
     if constexpr (Law::kReachesBeyondContact) {
+      gathered_ = false;
       if constexpr (BridgeLaneKernel<Law>::kAvailable) {
-        if (simd::lanes() && BridgeLaneKernel<Law>::usable(pp_)) return bridge_lane_pass(s, dt);
+        if (simd::lanes() && BridgeLaneKernel<Law>::usable(pp_)) {
+          gathered_ = bridge_lane_pass(s, dt);
+          return;
+        }
       }
 #pragma omp parallel for schedule(dynamic, 1024)
       for (std::size_t k = 0; k < np; ++k) {
@@ -540,16 +546,24 @@ class Engine final : public EngineBase {
     }
   }
 
-  /// The pair pass of a law with bridges in lanes: dynamic chunks of kBridgeChunk listed pairs,
-  /// each swept (touching / apart but active), its touching pairs through the lane kernel in
-  /// full batches and the rest through the scalar law, its apart ones through apart_pair. Each
-  /// pair writes its own slot: neither the chunks nor the threads change a bit.
-  void bridge_lane_pass(System& s, Real dt) {
+  /// The pair pass of a law with bridges in lanes. Each chunk of kBridgeChunk listed pairs is
+  /// swept (touching / apart but active), its touching pairs go through the lane kernel in full
+  /// batches and the rest through the scalar law, its apart ones likewise. Where most listed
+  /// pairs act (a dense bed) the threads take whole rows and gather each particle as soon as its
+  /// pairs are done, as the two-sweep pass does (the pair forces, lever arms and moments are
+  /// still in cache); in a forming bed the contacts sit in a few rows, so the chunks are shared
+  /// out dynamically and gathered after. Each pair writes its own slot and the gather's order
+  /// is the list's: neither the choice, the chunks nor the threads change a bit.
+  /// Returns whether it gathered.
+  bool bridge_lane_pass(System& s, Real dt) {
     const Particles& p = s.p;
     const std::size_t np = list_.size();
     const std::size_t nthreads = std::size_t(omp_get_max_threads());
     if (touching_.size() < nthreads) touching_.resize(nthreads);
     if (deferred_.size() < nthreads) deferred_.resize(nthreads);
+    if (apart_.size() < nthreads) apart_.resize(nthreads);
+    if (acting_.size() < nthreads) acting_.resize(nthreads);
+    roll_.resize(p.size());
     const simd::ParticleArrays pa = arrays(s.p);
     const simd::PairArrays pl{list_.i.data(), list_.j.data(), list_.rsum.data(), list_.m_star.data()};
     const simd::PaperParams kp = BridgeLaneKernel<Law>::params(pp_);
@@ -557,24 +571,64 @@ class Engine final : public EngineBase {
     const simd::PaperState ps{reinterpret_cast<double*>(hist_.data()), reinterpret_cast<double*>(fpair_.data()),
                               reinterpret_cast<double*>(arm_.data()), reinterpret_cast<double*>(mi_.data()),
                               reinterpret_cast<double*>(mj_.data()), active_.data()};
-    const std::size_t chunks = (np + kBridgeChunk - 1) / kBridgeChunk;
+    // the pairs that acted last step, against the listed ones, choose the split
+    std::size_t acted = 0;
+    for (std::size_t u = 0; u < nthreads; ++u) acted += acting_[u], acting_[u] = 0;
+    const bool by_rows = nthreads == 1 || 2 * acted >= np;
+    auto chunk = [&](std::size_t t, std::size_t k0, std::size_t k1, const simd::Touching& tb, Index* apart) {
+      std::size_t n_apart = 0;
+      const std::size_t n_touch = simd::sweep_bridged(k0, k1, pa.x, pl, active_.data(), tb, 0, apart, n_apart);
+      std::size_t q = simd::paper_pairs(tb, 0, n_touch, pa, kp, layout, ps, dt);
+      for (; q < n_touch; ++q) contact_pair(p, std::size_t(tb.k[q]), dt);
+      std::size_t a = simd::paper_apart(apart, 0, n_apart, pa, pl, kp, layout, ps);
+      for (; a < n_apart; ++a) apart_pair(p, std::size_t(apart[a]));
+      acting_[t] += n_touch + n_apart;
+    };
 #pragma omp parallel
     {
+      const std::size_t nt = std::size_t(omp_get_num_threads());
       const std::size_t t = std::size_t(omp_get_thread_num());
       const simd::Touching tb = touching_[t].fit(kBridgeChunk);
-      std::vector<Index>& apart = deferred_[t];
+      std::vector<Index>& apart = apart_[t];
       apart.resize(kBridgeChunk + simd::kMaxWidth);  // the sweep writes a batch past the last
+      if (!by_rows) {
+        const std::size_t chunks = (np + kBridgeChunk - 1) / kBridgeChunk;
 #pragma omp for schedule(dynamic, 1)
-      for (std::size_t c = 0; c < chunks; ++c) {
-        const std::size_t k0 = c * kBridgeChunk, k1 = std::min(np, k0 + kBridgeChunk);
-        std::size_t n_apart = 0;
-        const std::size_t n_touch = simd::sweep_bridged(k0, k1, pa.x, pl, active_.data(), tb, 0, apart.data(), n_apart);
-        std::size_t q = simd::paper_pairs(tb, 0, n_touch, pa, kp, layout, ps, dt);
-        for (; q < n_touch; ++q) contact_pair(p, std::size_t(tb.k[q]), dt);
-        std::size_t a = simd::paper_apart(apart.data(), 0, n_apart, pa, pl, kp, layout, ps);
-        for (; a < n_apart; ++a) apart_pair(p, std::size_t(apart[a]));
+        for (std::size_t c = 0; c < chunks; ++c)
+          chunk(t, c * kBridgeChunk, std::min(np, (c + 1) * kBridgeChunk), tb, apart.data());
+      } else {
+        // each thread a run of whole rows (particles [plo, phi)), about np/nt pairs
+        const std::size_t plo = t == 0 ? 0 : row_split(np * t / nt);
+        const std::size_t phi = t + 1 == nt ? p.size() : row_split(np * (t + 1) / nt);
+        const std::size_t lo = list_.first_start[plo], hi = list_.first_start[phi];
+        std::vector<Index>& later = deferred_[t];
+        later.clear();
+        std::size_t next = plo;  // particles [plo, next) are gathered or deferred
+        for (std::size_t k = lo; k < hi; k += kBridgeChunk) {
+          const std::size_t end = std::min(hi, k + kBridgeChunk);
+          chunk(t, k, end, tb, apart.data());
+          // particle i is done when its row is: its pairs as second lie in earlier rows
+          for (; next < phi && std::size_t(list_.first_start[next + 1]) <= end; ++next) {
+            const Index s0 = list_.second_start[next];
+            if (s0 == list_.second_start[next + 1] || std::size_t(list_.second_pair[s0]) >= lo)
+              gather_one(s, next);
+            else
+              later.push_back(Index(next));
+          }
+        }
+        for (; next < phi; ++next) later.push_back(Index(next));  // rows without pairs past hi
+#pragma omp barrier
+        std::size_t total = 0;
+        for (std::size_t u = 0; u < nt; ++u) total += deferred_[u].size();
+        std::size_t from = total * t / nt, to = total * (t + 1) / nt, base = 0;
+        for (std::size_t u = 0; u < nt && from < to; ++u) {
+          const std::vector<Index>& d = deferred_[u];
+          for (; from < to && from - base < d.size(); ++from) gather_one(s, std::size_t(d[from - base]));
+          base += d.size();
+        }
       }
     }
+    return by_rows;
   }
 
   /// Listed pairs per chunk of the bridge laws' lane pass (as the scalar pass's dynamic chunks).
@@ -898,7 +952,10 @@ class Engine final : public EngineBase {
     }
   };
   std::vector<TouchBuf> touching_;  // per thread: the touching pairs of its block
-  std::vector<std::vector<Index>> deferred_;  // per thread: particles gathered after the barrier, or (bridge laws in lanes) pairs apart but active
+  std::vector<std::vector<Index>> apart_;  // per thread: pairs apart but active (bridge laws in lanes)
+  std::vector<std::size_t> acting_;        // per thread: pairs that acted in the last bridge-law lane pass
+  bool gathered_ = false;                  // the pair pass gathered the particle forces
+  std::vector<std::vector<Index>> deferred_;  // per thread: particles gathered after the barrier
 };
 
 }  // namespace dem

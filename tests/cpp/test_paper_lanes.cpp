@@ -275,13 +275,12 @@ struct ScalarPaper : Law {};
 
 /// A jittered cubic lattice of polydisperse spheres squeezed to overlap, moving and spinning at
 /// random: contacts form, yield, unload and open during the run, bridges hold apart and break.
-dem::System lattice(int side) {
+dem::System lattice(int side, Real spacing) {
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<Real> u(0, 1);
   dem::System s;
   const int n = side * side * side;
   s.p.resize(n);
-  const Real spacing = 48e-6;
   for (int q = 0; q < n; ++q) {
     s.p.id[q] = q;
     s.p.r[q] = 22e-6 + 6e-6 * u(rng);
@@ -296,9 +295,9 @@ dem::System lattice(int side) {
 }
 
 template <class L>
-dem::System run_engine(int threads, int steps) {
+dem::System run_engine(int threads, int steps, Real spacing) {
   omp_set_num_threads(threads);
-  dem::System s = lattice(8);
+  dem::System s = lattice(8, spacing);
   const auto pp = L::make(paper_spec());
   const Real reach = dem::CapillaryPendular::reach(pp.b, pp.b, 28e-6);
   dem::Engine<L> eng(pp, pp, 12.5e-6, reach);
@@ -320,11 +319,15 @@ bool same_state(const dem::System& a, const dem::System& b) {
 }  // namespace
 
 TEST(PaperLanes, EnginePairPassSameBitsAsScalarLoopWithOneAndTwoThreads) {
-  dem::simd::force(dem::simd::Target::kScalar);
-  const dem::System ref = run_engine<ScalarPaper>(1, 600);
-  EXPECT_TRUE(same_state(run_engine<Law>(2, 600), ref)) << "scalar path, 2 threads";
-  for_each_lane_target([&] {
-    EXPECT_TRUE(same_state(run_engine<Law>(1, 600), ref)) << "1 thread";
-    EXPECT_TRUE(same_state(run_engine<Law>(2, 600), ref)) << "2 threads";
-  });
+  // 48 um: a squeezed bed, most listed pairs act (rows and a fused gather on 2 threads);
+  // 57 um: a loose one, few act (dynamic chunks, the gather after)
+  for (Real spacing : {48e-6, 57e-6}) {
+    dem::simd::force(dem::simd::Target::kScalar);
+    const dem::System ref = run_engine<ScalarPaper>(1, 600, spacing);
+    EXPECT_TRUE(same_state(run_engine<Law>(2, 600, spacing), ref)) << "scalar path, 2 threads";
+    for_each_lane_target([&] {
+      EXPECT_TRUE(same_state(run_engine<Law>(1, 600, spacing), ref)) << "1 thread, spacing " << spacing;
+      EXPECT_TRUE(same_state(run_engine<Law>(2, 600, spacing), ref)) << "2 threads, spacing " << spacing;
+    });
+  }
 }
