@@ -40,3 +40,29 @@ rule all:
         table_file(PROFILE, "profiles.csv"),
         table_file(PROFILE, "stability_map.csv"),
         table_file(fidelity_profile(PROFILE), "ablation.csv"),
+
+
+# A first look: the paper's own figures (Figs. 3-11) and the case and sweep tables, without the
+# accuracy-cost study, the ablation and the stability map (their own targets below; `all` has them).
+rule first_look:
+    input:
+        [figure_file(PROFILE, f) for f in (
+            "fig03_compaction.pdf", "fig04_density.pdf", "fig05_forces.pdf", "fig06_strength.pdf",
+            "fig07_failure.pdf", "fig08_broken_bonds.pdf", "fig09_bond_angles.pdf",
+            "fig10_sweep_curves.pdf", "fig11_sweep_strength.pdf")],
+        table_file(PROFILE, "compaction.csv"),
+        table_file(PROFILE, "strength.csv"),
+        [table_file(PROFILE, f"sweep_{s}.csv") for s in SWEEPS_IN_ALL],
+
+
+rule accuracy_cost:
+    input:
+        table_file(fidelity_profile(PROFILE), "fidelity.csv"),
+        table_file(PROFILE, "profiles.csv"),
+        figure_file(PROFILE, "fig12_accuracy_cost.pdf"),
+
+
+rule stability:
+    input:
+        table_file(PROFILE, "stability_map.csv"),
+        figure_file(PROFILE, "fig13_stability_map.pdf"),
