@@ -303,3 +303,22 @@ def test_a_sweep_table_reads_stage_keys():
     assert summarise_sweep.value_at(scene, "bonds.strength") == config["scene"]["bonds"]["strength"]
     with pytest.raises(KeyError, match="no 'hold' stage"):
         summarise_sweep.value_at(scene, "stages.hold.steps")
+
+
+def test_first_look_draws_the_papers_figures_without_the_studies(tmp_path):
+    """`first_look` plans every figure of the paper's own (Figs. 3-11) and the case and sweep
+    tables, and no run of the accuracy-cost study, the ablation or the stability map; `all`
+    plans those too."""
+    first = snakemake("-n", "first_look", "--config", "profile=smoke", f"results={tmp_path}/r",
+                      timeout=300)
+    assert first.returncode == 0, first.stdout + first.stderr
+    for fig in FIGURES[:9]:
+        assert f"rule {fig[:5]}:" in first.stdout, fig
+    for rule in ("fidelity_run", "ablation_run", "stability_map", "fig12", "fig13", "fig14"):
+        assert f"rule {rule}:" not in first.stdout, rule
+    for rule in ("compaction_table", "strength_table", "sweep_table"):
+        assert f"rule {rule}:" in first.stdout, rule
+    every = snakemake("-n", "all", "--config", "profile=smoke", f"results={tmp_path}/r", timeout=300)
+    assert every.returncode == 0, every.stdout + every.stderr
+    for rule in ("fidelity_run", "ablation_run", "stability_map", "fig12", "fig13", "fig14"):
+        assert f"rule {rule}:" in every.stdout, rule
