@@ -4,8 +4,8 @@
 // and every target (tests/cpp/test_lanes.cpp, test_paper_lanes.cpp):
 //  * LaneKernel: Hertz + Mindlin (paper form), pairs and die (simd/kernels.cpp);
 //  * BridgeLaneKernel: the paper's law, Thornton-Ning + Mindlin (paper form) + constant-torque
-//    rolling (spring) + pendular bridge, between particles (simd/paper_kernels.cpp); its walls
-//    and the step_cap regularisation run the scalar loops.
+//    rolling (spring) + pendular bridge, pairs touching and apart and the die
+//    (simd/paper_kernels.cpp); the punches and the step_cap regularisation run the scalar loops.
 // A law without a lane form runs the scalar loop only.
 #include "contact/contact_law.hpp"
 #include "simd/dispatch.hpp"
@@ -40,6 +40,8 @@ struct BridgeLaneKernel<ContactLaw<NormalThorntonNing, TangentialMindlinPaper, R
   static constexpr bool kAvailable = true;
   /// The lane form is the spring regularisation's; the step cap runs the scalar loop.
   static bool usable(const Law::Params& pp) { return !pp.r.step_cap && !pp.b.wall; }
+  /// The die's lane form (the wall's parameters).
+  static bool usable_wall(const Law::Params& pw) { return !pw.r.step_cap && pw.b.wall; }
   static simd::PaperParams params(const Law::Params& pp) {
     return {pp.n.e_star, pp.n.p_y, pp.n.c_y, pp.n.k_fy, pp.t.mu, pp.t.g_star, pp.r.mu_r, pp.r.kappa,
             pp.b.gamma_cos, pp.b.theta, pp.b.phi, pp.b.s_min};

@@ -840,6 +840,18 @@ class Engine final : public EngineBase {
     std::vector<std::uint8_t>& act = wall_active_[W];
     WallAcc acc;
     std::size_t q = q0;
+    if constexpr (W == Walls::kDie && BridgeLaneKernel<Law>::kAvailable) {  // the target's width at a time
+      if (simd::lanes() && BridgeLaneKernel<Law>::usable_wall(pw_)) {
+        simd::WallLoadSums sums;
+        q = simd::paper_die(cand_[W].data(), q, q1, wl.die_radius, arrays(p), BridgeLaneKernel<Law>::params(pw_),
+                            pw_.b.exact_wall, BridgeLaneKernel<Law>::layout(), reinterpret_cast<double*>(hist.data()),
+                            act.data(), reinterpret_cast<double*>(roll_.data()),
+                            reinterpret_cast<double*>(wall_f_[W].data()), wall_touch_[W].data(), sums, dt);
+        acc.axial = sums.axial;
+        acc.radial = sums.radial;
+        acc.n = sums.n;
+      }
+    }
     if constexpr (W == Walls::kDie && LaneKernel<Law>::kAvailable) {  // the target's width at a time
       if (simd::lanes()) {
         simd::WallLoadSums sums;

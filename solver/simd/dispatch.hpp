@@ -154,6 +154,15 @@ std::size_t paper_apart(const Index* apart, std::size_t q0, std::size_t q1, cons
                         const PairArrays& list, const PaperParams& pp, const PaperLayout& layout,
                         const PaperState& st);
 
+/// The paper's law against the die (pw: the wall's parameters; the bridge in its wall form, exact
+/// or short) for the candidates cand[q0, q1) in full batches, as hertz_mindlin_die does for
+/// Hertz + Mindlin: forces, torques and the rolling moments (roll, 3 doubles a particle) added
+/// to the particles, histories and flags set, wall_f and wall_touch written, the loads summed.
+std::size_t paper_die(const Index* cand, std::size_t q0, std::size_t q1, double rc, const ParticleArrays& p,
+                      const PaperParams& pw, bool exact_wall, const PaperLayout& layout, double* hist,
+                      std::uint8_t* act, double* roll, double* wall_f, std::uint8_t* wall_touch, WallLoadSums& acc,
+                      double dt);
+
 /// The first half kick and drift of velocity Verlet for the particles [i0, i1), with Cundall's
 /// local damping alpha when damp, the rotation when rot: v += h/m F, x += dt v, w += h/I T.
 void kick_first(const ParticleArrays& p, std::size_t i0, std::size_t i1, double h, double dt,

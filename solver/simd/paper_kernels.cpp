@@ -288,6 +288,168 @@ std::size_t PaperApart(const Index* apart, std::size_t q0, std::size_t q1, const
   return q;
 }
 
+// ---- the die: a particle against the inner surface of the cylinder -------------------------------
+
+/// The die's candidates cand[q0, q1) (distinct particles) in full batches, as the engine's scalar
+/// wall loop does them with the paper's law (pw: the wall's parameters, the bridge in its wall
+/// form): a touching particle gets the law (TN on R* = R, Mindlin, the rolling spring of its own
+/// side, the wall bridge), one apart that holds a bridge its pull until the rupture gap, one that
+/// left contact a reset; forces, torques and rolling moments added to the particle, wall_f and
+/// wall_touch written, the load terms summed in candidate order.
+std::size_t PaperDie(const Index* cand, std::size_t q0, std::size_t q1, double rc, const ParticleArrays& p,
+                     const PaperParams& pw, bool exact_wall, const PaperLayout& L, double* hb, std::uint8_t* act,
+                     double* roll, double* wall_f, std::uint8_t* wall_touch, WallLoadSums& acc, double dt) {
+  const CapillaryPendular::Params bp{pw.gamma_cos, pw.theta, pw.phi, pw.s_min, true, exact_wall};
+  const std::ptrdiff_t S = L.stride;
+  const V e_star = splat(pw.e_star);
+  std::size_t q = q0;
+  for (; q + kN <= q1; q += kN) {
+    const Index* ci = cand + q;
+    const V3 x = load_idx3(p.x, ci);
+    const V r = load_idx(p.r, ci);
+    // sphere_inner_cylinder, sphere_wall (wall at rest)
+    const V rho = sqrt(x.x * x.x + x.y * x.y);
+    const M off_axis = hn::Gt(rho, splat(0));
+    const V3 n = select(off_axis, V3{x.x / rho, x.y / rho, splat(0)}, V3{splat(1), splat(0), splat(0)});
+    const V delta = hn::Neg((splat(rc) - rho) - r);
+    const M touch_m = hn::Not(hn::Le(delta, splat(0)));
+    const unsigned touch = bits(touch_m);
+    const V vol0 = load_idx(hb + L.volume, ci, S);
+    const unsigned bridged = bits(hn::Gt(vol0, zero())) & ~touch;
+    unsigned was = 0;
+    for (std::size_t l = 0; l < kN; ++l) was |= unsigned(act[ci[l]] != 0) << l;
+    V3 f = zero3(), arm = zero3(), mi = zero3();
+    if (touch != 0) {
+      const V3 w = load_idx3(p.w, ci);
+      const V3 vc = (load_idx3(p.v, ci) - zero3()) + cross(r * w, n);
+      const V vn = dot(vc, n);
+      const V3 vt = vc - vn * n;
+      // NormalThorntonNing::eval on R* = R
+      const V dm = load_idx(hb + L.delta_max, ci, S);
+      const V rp_old = load_idx(hb + L.r_p, ci, S), dp_old = load_idx(hb + L.delta_p, ci, S);
+      const M virgin = hn::Ge(delta, dm);
+      const V dy = splat(pw.c_y) * r;
+      const V a_v = sqrt(r * delta);
+      const M elastic = hn::Lt(delta, dy);
+      const V fn_el = splat(4.0 / 3.0) * e_star * a_v * delta;
+      V fn_v = fn_el, rp_v = zero(), dp_v = zero();
+      const M yields = hn::And(hn::AndNot(elastic, virgin), touch_m);
+      if (any(yields)) {
+        const V fn_pl = splat(pw.k_fy) * r * r + splat(kPi) * splat(pw.p_y) * r * (delta - dy);
+        const V rp_pl = splat(4.0) * e_star * a_v * a_v * a_v / (splat(3.0) * fn_pl);
+        const V xx = splat(3.0) * fn_pl / (splat(4.0) * e_star * sqrt(rp_pl));
+        HWY_ALIGN double x2[kN];
+        hn::Store(xx * xx, D(), x2);
+        const unsigned yb = bits(yields);
+        for (std::size_t l = 0; l < kN; ++l)
+          if ((yb >> l) & 1u) x2[l] = std::cbrt(x2[l]);
+        fn_v = select(elastic, fn_el, fn_pl);
+        rp_v = select(elastic, zero(), rp_pl);
+        dp_v = select(elastic, zero(), delta - hn::Load(D(), x2));
+      }
+      const V rp_u = select(hn::Gt(rp_old, zero()), rp_old, r);
+      const V e_u = delta - dp_old;
+      const M dent = hn::Le(e_u, zero());
+      const V a_uu = sqrt(rp_u * e_u);
+      const V fn_uu = splat(4.0 / 3.0) * e_star * a_uu * e_u;
+      const V fn = select(virgin, fn_v, select(dent, zero(), fn_uu));
+      const V a = select(virgin, a_v, select(dent, zero(), a_uu));
+      const unsigned vb = bits(virgin) & touch;
+      if (vb != 0) {
+        store_idx(delta, hb + L.delta_max, ci, S, vb);
+        store_idx(fn, hb + L.f_max, ci, S, vb);
+        store_idx(rp_v, hb + L.r_p, ci, S, vb);
+        store_idx(dp_v, hb + L.delta_p, ci, S, vb);
+      }
+      // TangentialMindlinPaper::eval
+      V3 ft, xi_new;
+      mindlin_paper(n, vt, load_idx3(hb + L.xi, ci, S), fn, a, pw.mu, pw.g_star, dt, ft, xi_new);
+      store_idx3(xi_new, hb + L.xi, ci, touch, S);
+      // RollingConstantTorque::eval: the particle's side (the wall's, R = 0, carries nothing)
+      const V mu_r = splat(pw.mu_r);
+      const V k0 = splat(pw.kappa) * (splat(2.0) * e_star * a) * mu_r * mu_r * splat(dt);
+      mi = rolling_side(load_idx3(hb + L.mi, ci, S), w, r, k0, mu_r, fn);
+      store_idx3(mi, hb + L.mi, ci, touch, S);
+      // CapillaryPendular::eval, the wall form: a touching particle without a bridge forms one
+      const unsigned fb = bits(hn::Eq(vol0, zero())) & touch;
+      for (std::size_t l = 0; l < kN; ++l) {
+        if (!((fb >> l) & 1u)) continue;
+        double* h = hb + S * std::ptrdiff_t(ci[l]);
+        h[L.volume] = CapillaryPendular::bridge_volume(bp, p.r[ci[l]], 0.0, true);
+        h[L.s_rup] = CapillaryPendular::rupture_gap(bp, h[L.volume]);
+      }
+      f = hn::Neg(fn) * n + ft;
+      arm = cross(n, ft);
+    }
+    // the bridge, touching or apart (CapillaryPendular::eval; wall form)
+    V fc = zero();
+    const unsigned with_bridge = touch | bridged;
+    const V vol = load_idx(hb + L.volume, ci, S), s_rup = load_idx(hb + L.s_rup, ci, S);
+    M rupture = hn::Not(hn::FirstN(D(), kN));
+    if (with_bridge != 0) {
+      const M live = hn::Ne(vol, zero());
+      const V gap = hn::Neg(delta);
+      rupture = hn::And(live, hn::Ge(gap, s_rup));
+      const V sg = max(gap, splat(pw.s_min));
+      V fc_live;
+      if (exact_wall) {
+        const V dd = hn::Neg(sg) + sqrt(sg * sg + vol / (splat(kPi) * r));
+        fc_live = splat(4 * kPi) * r * splat(pw.gamma_cos) / (splat(1) + sg / dd);
+      } else {
+        fc_live = splat(4 * kPi) * r * splat(pw.gamma_cos) / (splat(1) + sg * sqrt(splat(kPi) * r / vol));
+      }
+      fc = select(hn::AndNot(rupture, live), fc_live, zero());
+    }
+    const M touch_v = touch_m;
+    f = select(touch_v, f + fc * n, fc * n);  // touching: ContactLaw::eval; apart: eval_separated
+    const unsigned rup = bits(rupture);
+    HWY_ALIGN double fa[3 * kN], ta[3 * kN], ma[3 * kN], axial[kN], radial[kN];
+    store_rows(f, fa);
+    store_rows(arm, ta);
+    store_rows(mi, ma);
+    hn::Store(f.z, D(), axial);
+    const V rad = hn::Neg(f.x * x.x + f.y * x.y) / rho;
+    hn::Store(select(off_axis, rad, zero()), D(), radial);
+    for (std::size_t l = 0; l < kN; ++l) {  // the scalar wall loop's order
+      const std::size_t i = std::size_t(ci[l]);
+      double* h = hb + S * std::ptrdiff_t(i);
+      double* fl = fa + 3 * l;
+      const unsigned tl = (touch >> l) & 1u;
+      if (tl) {
+        if ((rup >> l) & 1u) h[L.volume] = h[L.s_rup] = 0;
+        act[i] = 1;
+        const double ri = p.r[i];
+        for (int c = 0; c < 3; ++c) {
+          p.f[3 * i + c] += fl[c];
+          p.t[3 * i + c] += ri * ta[3 * l + c];
+          roll[3 * i + c] += ma[3 * l + c];
+        }
+      } else if ((bridged >> l) & 1u) {
+        const double v = (rup >> l) & 1u ? 0.0 : h[L.volume], sr = (rup >> l) & 1u ? 0.0 : h[L.s_rup];
+        std::memset(h, 0, std::size_t(S) * sizeof(double));
+        h[L.volume] = v;
+        h[L.s_rup] = sr;
+        act[i] = std::uint8_t(v > 0);
+        for (int c = 0; c < 3; ++c) p.f[3 * i + c] += fl[c];
+      } else {
+        if ((was >> l) & 1u) {
+          std::memset(h, 0, std::size_t(S) * sizeof(double));
+          act[i] = 0;
+        }
+        fl[0] = fl[1] = fl[2] = 0;
+        axial[l] = 0;
+        radial[l] = 0;
+      }
+      std::memcpy(wall_f + 3 * (q + l), fl, 3 * sizeof(double));
+      wall_touch[q + l] = std::uint8_t(tl);
+      acc.n += tl;
+      acc.axial += axial[l];
+      acc.radial += radial[l];
+    }
+  }
+  return q;
+}
+
 }  // namespace dem::simd::HWY_NAMESPACE
 HWY_AFTER_NAMESPACE();
 
@@ -297,6 +459,7 @@ namespace dem::simd {
 HWY_EXPORT(SweepBridged);
 HWY_EXPORT(PaperPairs);
 HWY_EXPORT(PaperApart);
+HWY_EXPORT(PaperDie);
 
 std::size_t sweep_bridged(std::size_t k0, std::size_t k1, const double* x, const PairArrays& list,
                           const std::uint8_t* active, const Touching& out, std::size_t n_touch, Index* apart,
@@ -312,6 +475,14 @@ std::size_t paper_apart(const Index* apart, std::size_t q0, std::size_t q1, cons
                         const PairArrays& list, const PaperParams& pp, const PaperLayout& layout,
                         const PaperState& st) {
   return HWY_DYNAMIC_DISPATCH(PaperApart)(apart, q0, q1, p, list, pp, layout, st);
+}
+
+std::size_t paper_die(const Index* cand, std::size_t q0, std::size_t q1, double rc, const ParticleArrays& p,
+                      const PaperParams& pw, bool exact_wall, const PaperLayout& layout, double* hist,
+                      std::uint8_t* act, double* roll, double* wall_f, std::uint8_t* wall_touch, WallLoadSums& acc,
+                      double dt) {
+  return HWY_DYNAMIC_DISPATCH(PaperDie)(cand, q0, q1, rc, p, pw, exact_wall, layout, hist, act, roll, wall_f,
+                                        wall_touch, acc, dt);
 }
 
 }  // namespace dem::simd

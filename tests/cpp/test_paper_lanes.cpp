@@ -294,16 +294,52 @@ dem::System lattice(int side, Real spacing) {
   return s;
 }
 
+/// The lattice centred on the axis of a die of radius 150 um that cuts through its outer
+/// columns: the particles reaching more than 1.5 um into the wall are left out, the rest press
+/// on it, stick to it by bridges and move off it. Only the die is active.
+dem::System lattice_in_die() {
+  const dem::System l = lattice(8, 48e-6);
+  const Real rd = 150e-6, c = 3.5 * 48e-6;
+  dem::System s;
+  std::vector<std::size_t> keep;
+  for (std::size_t q = 0; q < l.p.size(); ++q) {
+    const Vec3 x = l.p.x[q] - Vec3(c, c, 0);
+    if (std::hypot(x.x(), x.y()) + l.p.r[q] <= rd + 1.5e-6) keep.push_back(q);
+  }
+  s.p.resize(keep.size());
+  for (std::size_t q = 0; q < keep.size(); ++q) {
+    s.p.id[q] = std::int64_t(q);
+    s.p.r[q] = l.p.r[keep[q]];
+    s.p.x[q] = l.p.x[keep[q]] - Vec3(c, c, 0);
+    s.p.v[q] = l.p.v[keep[q]];
+    s.p.w[q] = l.p.w[keep[q]];
+  }
+  s.p.set_mass(5170, 1.0);
+  for (bool& a : s.walls.active) a = false;
+  s.walls.active[dem::Walls::kDie] = true;
+  s.walls.die_radius = rd;
+  return s;
+}
+
+/// spacing 0: the lattice in the die (exact_wall: the exact sphere-plate bridge).
 template <class L>
-dem::System run_engine(int threads, int steps, Real spacing) {
+dem::System run_engine(int threads, int steps, Real spacing, bool exact_wall = false, long* most_on_die = nullptr) {
   omp_set_num_threads(threads);
-  dem::System s = lattice(8, spacing);
+  dem::System s = spacing > 0 ? lattice(8, spacing) : lattice_in_die();
   const auto pp = L::make(paper_spec());
-  const Real reach = dem::CapillaryPendular::reach(pp.b, pp.b, 28e-6);
-  dem::Engine<L> eng(pp, pp, 12.5e-6, reach);
+  dem::InteractionSpec ws = paper_spec();
+  ws.wall = true;
+  ws.exact_wall_bridge = exact_wall;
+  ws.mu = 0.2;
+  const auto pw = L::make(ws);
+  const Real reach = dem::CapillaryPendular::reach(pp.b, pw.b, 28e-6);
+  dem::Engine<L> eng(pp, pw, 12.5e-6, reach);
   const Real dt = 1.0e-8;
   eng.prime(s, dt);
-  for (int k = 0; k < steps; ++k) eng.step(s, dt);
+  for (int k = 0; k < steps; ++k) {
+    eng.step(s, dt);
+    if (most_on_die) *most_on_die = std::max(*most_on_die, s.loads.n_die);
+  }
   return s;
 }
 
@@ -328,6 +364,28 @@ TEST(PaperLanes, EnginePairPassSameBitsAsScalarLoopWithOneAndTwoThreads) {
     for_each_lane_target([&] {
       EXPECT_TRUE(same_state(run_engine<Law>(1, 600, spacing), ref)) << "1 thread, spacing " << spacing;
       EXPECT_TRUE(same_state(run_engine<Law>(2, 600, spacing), ref)) << "2 threads, spacing " << spacing;
+    });
+  }
+}
+
+TEST(PaperLanes, EngineDieSameBitsAsScalarLoopWithOneAndTwoThreads) {
+  // the die's candidates in lanes and scalar tails against the scalar law alone: particle
+  // state and the die loads, bit for bit, with the short and the exact wall bridge
+  auto same_loads = [](const dem::System& a, const dem::System& b) {
+    return same_bits(&a.loads.die_radial, &b.loads.die_radial, sizeof(Real)) &&
+           same_bits(&a.loads.die_axial, &b.loads.die_axial, sizeof(Real)) && a.loads.n_die == b.loads.n_die;
+  };
+  for (bool exact : {false, true}) {
+    long most = 0;
+    dem::simd::force(dem::simd::Target::kScalar);
+    const dem::System ref = run_engine<ScalarPaper>(1, 600, 0.0, exact, &most);
+    ASSERT_GE(most, 24) << "the die must carry contacts for this test to mean anything";
+    for_each_lane_target([&] {
+      for (int threads : {1, 2}) {
+        const dem::System lanes = run_engine<Law>(threads, 600, 0.0, exact);
+        EXPECT_TRUE(same_state(lanes, ref)) << threads << " thread(s), exact wall bridge " << exact;
+        EXPECT_TRUE(same_loads(lanes, ref)) << threads << " thread(s), exact wall bridge " << exact;
+      }
     });
   }
 }
