@@ -533,15 +533,7 @@ class Engine final : public EngineBase {
         }
         gather_done(hi);
 #pragma omp barrier
-        // the waiting particles of all threads, shared out evenly
-        std::size_t total = 0;
-        for (std::size_t u = 0; u < nt; ++u) total += deferred_[u].size();
-        std::size_t from = total * t / nt, to = total * (t + 1) / nt, base = 0;
-        for (std::size_t u = 0; u < nt && from < to; ++u) {
-          const std::vector<Index>& d = deferred_[u];
-          for (; from < to && from - base < d.size(); ++from) gather_one(s, std::size_t(d[from - base]));
-          base += d.size();
-        }
+        gather_deferred(s, t, nt);
       }
     }
   }
@@ -618,17 +610,23 @@ class Engine final : public EngineBase {
         }
         for (; next < phi; ++next) later.push_back(Index(next));  // rows without pairs past hi
 #pragma omp barrier
-        std::size_t total = 0;
-        for (std::size_t u = 0; u < nt; ++u) total += deferred_[u].size();
-        std::size_t from = total * t / nt, to = total * (t + 1) / nt, base = 0;
-        for (std::size_t u = 0; u < nt && from < to; ++u) {
-          const std::vector<Index>& d = deferred_[u];
-          for (; from < to && from - base < d.size(); ++from) gather_one(s, std::size_t(d[from - base]));
-          base += d.size();
-        }
+        gather_deferred(s, t, nt);
       }
     }
     return by_rows;
+  }
+
+  /// After the barrier of a pass by rows: thread t of nt gathers its even share of the particles
+  /// every thread deferred (those with a pair in another thread's rows).
+  void gather_deferred(System& s, std::size_t t, std::size_t nt) {
+    std::size_t total = 0;
+    for (std::size_t u = 0; u < nt; ++u) total += deferred_[u].size();
+    std::size_t from = total * t / nt, to = total * (t + 1) / nt, base = 0;
+    for (std::size_t u = 0; u < nt && from < to; ++u) {
+      const std::vector<Index>& d = deferred_[u];
+      for (; from < to && from - base < d.size(); ++from) gather_one(s, std::size_t(d[from - base]));
+      base += d.size();
+    }
   }
 
   /// Listed pairs per chunk of the bridge laws' lane pass (as the scalar pass's dynamic chunks).

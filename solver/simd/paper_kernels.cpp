@@ -112,6 +112,57 @@ HWY_INLINE V3 rolling_side(const V3& m, const V3& w, V r, V k0, V mu_r, V fn) {
   return mm;
 }
 
+/// NormalThorntonNing::eval, per lane, from the overlap, R* and the stored delta_max, R_p and
+/// delta_p: F_n, the contact radius, whether the lane loads on its virgin curve and, for those
+/// lanes, the new R_p and delta_p. The cube root of a lane that yields (only lanes in `take`) is
+/// the scalar library's.
+struct ThorntonNing {
+  V fn, a, r_p, delta_p;
+  M virgin;
+};
+HWY_INLINE ThorntonNing thornton_ning(V delta, V r_star, V dm, V rp_old, V dp_old, const PaperParams& pp, M take) {
+  const V e_star = splat(pp.e_star);
+  const M virgin = hn::Ge(delta, dm);
+  const V dy = splat(pp.c_y) * r_star;
+  const V a_v = sqrt(r_star * delta);
+  const M elastic = hn::Lt(delta, dy);
+  const V fn_el = splat(4.0 / 3.0) * e_star * a_v * delta;
+  V fn_v = fn_el, rp_v = zero(), dp_v = zero();
+  const M yields = hn::And(hn::AndNot(elastic, virgin), take);
+  if (any(yields)) {
+    const V fn_pl = splat(pp.k_fy) * r_star * r_star + splat(kPi) * splat(pp.p_y) * r_star * (delta - dy);
+    const V rp_pl = splat(4.0) * e_star * a_v * a_v * a_v / (splat(3.0) * fn_pl);
+    const V x = splat(3.0) * fn_pl / (splat(4.0) * e_star * sqrt(rp_pl));
+    HWY_ALIGN double x2[kN];
+    hn::Store(x * x, D(), x2);
+    const unsigned yb = bits(yields);
+    for (std::size_t l = 0; l < kN; ++l)
+      if ((yb >> l) & 1u) x2[l] = std::cbrt(x2[l]);
+    fn_v = select(elastic, fn_el, fn_pl);
+    rp_v = select(elastic, zero(), rp_pl);
+    dp_v = select(elastic, zero(), delta - hn::Load(D(), x2));
+  }
+  // elastic unloading / reloading on the (R_p, delta_p) curve; inside the dent no force
+  const V rp_u = select(hn::Gt(rp_old, zero()), rp_old, r_star);
+  const V e_u = delta - dp_old;
+  const M dent = hn::Le(e_u, zero());
+  const V a_u = sqrt(rp_u * e_u);
+  const V fn_u = splat(4.0 / 3.0) * e_star * a_u * e_u;
+  return {select(virgin, fn_v, select(dent, zero(), fn_u)), select(virgin, a_v, select(dent, zero(), a_u)), rp_v,
+          dp_v, virgin};
+}
+
+/// The history of the lanes in mask that loaded on their virgin curve: delta_max, F_max, R_p,
+/// delta_p.
+HWY_INLINE void store_thornton_ning(const ThorntonNing& tn, V delta, double* hb, const Index* id, const PaperLayout& L,
+                                    unsigned mask) {
+  if (mask == 0) return;
+  store_idx(delta, hb + L.delta_max, id, L.stride, mask);
+  store_idx(tn.fn, hb + L.f_max, id, L.stride, mask);
+  store_idx(tn.r_p, hb + L.r_p, id, L.stride, mask);
+  store_idx(tn.delta_p, hb + L.delta_p, id, L.stride, mask);
+}
+
 std::size_t PaperPairs(const Touching& t, std::size_t q0, std::size_t q1, const ParticleArrays& p,
                        const PaperParams& pp, const PaperLayout& L, const PaperState& st, double dt) {
   const CapillaryPendular::Params bp{pp.gamma_cos, pp.theta, pp.phi, pp.s_min, false, false};
@@ -146,44 +197,11 @@ std::size_t PaperPairs(const Touching& t, std::size_t q0, std::size_t q1, const 
     const V3 vt = vc - vn * n;
 
     // NormalThorntonNing::eval
-    const V dm = load_idx(hb + L.delta_max, ks, S);
-    const V rp_old = load_idx(hb + L.r_p, ks, S), dp_old = load_idx(hb + L.delta_p, ks, S);
-    const M virgin = hn::Ge(delta, dm);
-    const V dy = splat(pp.c_y) * r_star;
-    const V a_v = sqrt(r_star * delta);
-    const M elastic = hn::Lt(delta, dy);
-    const V fn_el = splat(4.0 / 3.0) * e_star * a_v * delta;
-    V fn_v = fn_el, rp_v = zero(), dp_v = zero();
-    const M yields = hn::AndNot(elastic, virgin);
-    if (any(yields)) {
-      const V fn_pl = splat(pp.k_fy) * r_star * r_star + splat(kPi) * splat(pp.p_y) * r_star * (delta - dy);
-      const V rp_pl = splat(4.0) * e_star * a_v * a_v * a_v / (splat(3.0) * fn_pl);
-      const V x = splat(3.0) * fn_pl / (splat(4.0) * e_star * sqrt(rp_pl));
-      HWY_ALIGN double x2[kN];
-      hn::Store(x * x, D(), x2);
-      const unsigned yb = bits(yields);
-      for (std::size_t l = 0; l < kN; ++l)
-        if ((yb >> l) & 1u) x2[l] = std::cbrt(x2[l]);
-      const V dp_pl = delta - hn::Load(D(), x2);
-      fn_v = select(elastic, fn_el, fn_pl);
-      rp_v = select(elastic, zero(), rp_pl);
-      dp_v = select(elastic, zero(), dp_pl);
-    }
-    // elastic unloading / reloading on the (R_p, delta_p) curve
-    const V rp_u = select(hn::Gt(rp_old, zero()), rp_old, r_star);
-    const V e_u = delta - dp_old;
-    const M dent = hn::Le(e_u, zero());
-    const V a_uu = sqrt(rp_u * e_u);
-    const V fn_uu = splat(4.0 / 3.0) * e_star * a_uu * e_u;
-    const V fn = select(virgin, fn_v, select(dent, zero(), fn_uu));
-    const V a = select(virgin, a_v, select(dent, zero(), a_uu));
-    const unsigned vb = bits(virgin);
-    if (vb != 0) {
-      store_idx(delta, hb + L.delta_max, ks, S, vb);
-      store_idx(fn, hb + L.f_max, ks, S, vb);
-      store_idx(rp_v, hb + L.r_p, ks, S, vb);
-      store_idx(dp_v, hb + L.delta_p, ks, S, vb);
-    }
+    const ThorntonNing tn = thornton_ning(delta, r_star, load_idx(hb + L.delta_max, ks, S),
+                                          load_idx(hb + L.r_p, ks, S), load_idx(hb + L.delta_p, ks, S), pp,
+                                          hn::FirstN(D(), kN));
+    const V fn = tn.fn, a = tn.a;
+    store_thornton_ning(tn, delta, hb, ks, L, bits(tn.virgin));
 
     // TangentialMindlinPaper::eval
     V3 ft, xi_new;
@@ -325,42 +343,10 @@ std::size_t PaperDie(const Index* cand, std::size_t q0, std::size_t q1, double r
       const V vn = dot(vc, n);
       const V3 vt = vc - vn * n;
       // NormalThorntonNing::eval on R* = R
-      const V dm = load_idx(hb + L.delta_max, ci, S);
-      const V rp_old = load_idx(hb + L.r_p, ci, S), dp_old = load_idx(hb + L.delta_p, ci, S);
-      const M virgin = hn::Ge(delta, dm);
-      const V dy = splat(pw.c_y) * r;
-      const V a_v = sqrt(r * delta);
-      const M elastic = hn::Lt(delta, dy);
-      const V fn_el = splat(4.0 / 3.0) * e_star * a_v * delta;
-      V fn_v = fn_el, rp_v = zero(), dp_v = zero();
-      const M yields = hn::And(hn::AndNot(elastic, virgin), touch_m);
-      if (any(yields)) {
-        const V fn_pl = splat(pw.k_fy) * r * r + splat(kPi) * splat(pw.p_y) * r * (delta - dy);
-        const V rp_pl = splat(4.0) * e_star * a_v * a_v * a_v / (splat(3.0) * fn_pl);
-        const V xx = splat(3.0) * fn_pl / (splat(4.0) * e_star * sqrt(rp_pl));
-        HWY_ALIGN double x2[kN];
-        hn::Store(xx * xx, D(), x2);
-        const unsigned yb = bits(yields);
-        for (std::size_t l = 0; l < kN; ++l)
-          if ((yb >> l) & 1u) x2[l] = std::cbrt(x2[l]);
-        fn_v = select(elastic, fn_el, fn_pl);
-        rp_v = select(elastic, zero(), rp_pl);
-        dp_v = select(elastic, zero(), delta - hn::Load(D(), x2));
-      }
-      const V rp_u = select(hn::Gt(rp_old, zero()), rp_old, r);
-      const V e_u = delta - dp_old;
-      const M dent = hn::Le(e_u, zero());
-      const V a_uu = sqrt(rp_u * e_u);
-      const V fn_uu = splat(4.0 / 3.0) * e_star * a_uu * e_u;
-      const V fn = select(virgin, fn_v, select(dent, zero(), fn_uu));
-      const V a = select(virgin, a_v, select(dent, zero(), a_uu));
-      const unsigned vb = bits(virgin) & touch;
-      if (vb != 0) {
-        store_idx(delta, hb + L.delta_max, ci, S, vb);
-        store_idx(fn, hb + L.f_max, ci, S, vb);
-        store_idx(rp_v, hb + L.r_p, ci, S, vb);
-        store_idx(dp_v, hb + L.delta_p, ci, S, vb);
-      }
+      const ThorntonNing tn = thornton_ning(delta, r, load_idx(hb + L.delta_max, ci, S), load_idx(hb + L.r_p, ci, S),
+                                            load_idx(hb + L.delta_p, ci, S), pw, touch_m);
+      const V fn = tn.fn, a = tn.a;
+      store_thornton_ning(tn, delta, hb, ci, L, bits(tn.virgin) & touch);
       // TangentialMindlinPaper::eval
       V3 ft, xi_new;
       mindlin_paper(n, vt, load_idx3(hb + L.xi, ci, S), fn, a, pw.mu, pw.g_star, dt, ft, xi_new);
