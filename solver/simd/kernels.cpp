@@ -35,35 +35,7 @@ std::size_t Sweep(std::size_t k0, std::size_t k1, const double* x, const PairArr
     const V3 d = load_idx3(x, ib) - load_idx3(x, ia);
     const V rs = hn::LoadU(D(), list.rsum + k);
     const unsigned touch = bits(hn::Lt(squared_norm(d), rs * rs));
-#if HWY_TARGET == HWY_AVX3
-    // compress in registers, store all eight slots: the slots past the touching ones are slack
-    const __mmask8 m = __mmask8(touch);
-    const __m256i kv = _mm256_add_epi32(_mm256_set1_epi32(int(k)), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7));
-    auto put_i = [&](Index* to, __m256i v) {
-      _mm256_storeu_si256(reinterpret_cast<__m256i*>(to + n), _mm256_maskz_compress_epi32(m, v));
-    };
-    put_i(out.k, kv);
-    put_i(out.i, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(ia)));
-    put_i(out.j, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(ib)));
-    _mm512_storeu_pd(out.dx + n, _mm512_maskz_compress_pd(m, d.x.raw));
-    _mm512_storeu_pd(out.dy + n, _mm512_maskz_compress_pd(m, d.y.raw));
-    _mm512_storeu_pd(out.dz + n, _mm512_maskz_compress_pd(m, d.z.raw));
-    n += std::size_t(__builtin_popcount(touch));
-#else
-    HWY_ALIGN double dx[kN], dy[kN], dz[kN];
-    hn::Store(d.x, D(), dx);
-    hn::Store(d.y, D(), dy);
-    hn::Store(d.z, D(), dz);
-    for (std::size_t l = 0; l < kN; ++l) {  // compress: every slot written, the cursor moves on touch
-      out.k[n] = Index(k + l);
-      out.i[n] = ia[l];
-      out.j[n] = ib[l];
-      out.dx[n] = dx[l];
-      out.dy[n] = dy[l];
-      out.dz[n] = dz[l];
-      n += (touch >> l) & 1u;
-    }
-#endif
+    n = put_touching(out, n, k, ia, ib, d, touch);
     unsigned reset = 0;
     for (std::size_t l = 0; l < kN; ++l) reset |= unsigned(st.active[k + l] != 0) << l;
     reset &= ~touch;
@@ -76,16 +48,7 @@ std::size_t Sweep(std::size_t k0, std::size_t k1, const double* x, const PairArr
     }
   }
   for (; k < k1; ++k) {  // the scalar tail: the same test, the same bits
-    const double* xa = x + 3 * std::ptrdiff_t(list.i[k]);
-    const double* xb = x + 3 * std::ptrdiff_t(list.j[k]);
-    const double dx = xb[0] - xa[0], dy = xb[1] - xa[1], dz = xb[2] - xa[2];
-    if ((dx * dx + dy * dy) + dz * dz < list.rsum[k] * list.rsum[k]) {
-      out.k[n] = Index(k);
-      out.i[n] = list.i[k];
-      out.j[n] = list.j[k];
-      out.dx[n] = dx;
-      out.dy[n] = dy;
-      out.dz[n] = dz;
+    if (touching_one(out, n, k, x, list)) {
       ++n;
     } else if (st.active[k]) {
       std::memset(st.xi + 3 * k, 0, 3 * sizeof(double));

@@ -194,6 +194,60 @@ HWY_INLINE void store_idx3(const V3& v, double* base, const Index* id, unsigned 
 
 #endif
 
+// ---- the first sweep's pieces -------------------------------------------------------------------
+
+/// The touching pairs of the batch k..k+kN-1 (bits of touch), with their particles and d, stored
+/// to out from slot n on, compressed; every slot of the batch is written (those past the
+/// touching ones are slack). Returns the new count.
+HWY_INLINE std::size_t put_touching(const Touching& out, std::size_t n, std::size_t k, const Index* ia,
+                                    const Index* ib, const V3& d, unsigned touch) {
+#if HWY_TARGET == HWY_AVX3
+  const __mmask8 m = __mmask8(touch);
+  const __m256i kv = _mm256_add_epi32(_mm256_set1_epi32(int(k)), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7));
+  auto put_i = [&](Index* to, __m256i v) {
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(to + n), _mm256_maskz_compress_epi32(m, v));
+  };
+  put_i(out.k, kv);
+  put_i(out.i, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(ia)));
+  put_i(out.j, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(ib)));
+  _mm512_storeu_pd(out.dx + n, _mm512_maskz_compress_pd(m, d.x.raw));
+  _mm512_storeu_pd(out.dy + n, _mm512_maskz_compress_pd(m, d.y.raw));
+  _mm512_storeu_pd(out.dz + n, _mm512_maskz_compress_pd(m, d.z.raw));
+  return n + std::size_t(__builtin_popcount(touch));
+#else
+  HWY_ALIGN double dx[kN], dy[kN], dz[kN];
+  hn::Store(d.x, D(), dx);
+  hn::Store(d.y, D(), dy);
+  hn::Store(d.z, D(), dz);
+  for (std::size_t l = 0; l < kN; ++l) {  // every slot written, the cursor moves on touch
+    out.k[n] = Index(k + l);
+    out.i[n] = ia[l];
+    out.j[n] = ib[l];
+    out.dx[n] = dx[l];
+    out.dy[n] = dy[l];
+    out.dz[n] = dz[l];
+    n += (touch >> l) & 1u;
+  }
+  return n;
+#endif
+}
+
+/// The scalar tail's test of pair k, the same bits: appended to out at slot n when it touches.
+HWY_INLINE bool touching_one(const Touching& out, std::size_t n, std::size_t k, const double* x,
+                             const PairArrays& list) {
+  const double* xa = x + 3 * std::ptrdiff_t(list.i[k]);
+  const double* xb = x + 3 * std::ptrdiff_t(list.j[k]);
+  const double dx = xb[0] - xa[0], dy = xb[1] - xa[1], dz = xb[2] - xa[2];
+  if (!((dx * dx + dy * dy) + dz * dz < list.rsum[k] * list.rsum[k])) return false;
+  out.k[n] = Index(k);
+  out.i[n] = list.i[k];
+  out.j[n] = list.j[k];
+  out.dx[n] = dx;
+  out.dy[n] = dy;
+  out.dz[n] = dz;
+  return true;
+}
+
 // ---- pieces of the contact laws ----------------------------------------------------------------
 
 /// detail::rotate_into_plane, per lane. The root branch (a normal that turned by more than

@@ -41,55 +41,13 @@ std::size_t SweepBridged(std::size_t k0, std::size_t k1, const double* x, const 
     const V3 d = load_idx3(x, ib) - load_idx3(x, ia);
     const V rs = hn::LoadU(D(), list.rsum + k);
     const unsigned touch = bits(hn::Lt(squared_norm(d), rs * rs));
-#if HWY_TARGET == HWY_AVX3
-    // compress in registers, store all eight slots: the slots past the last are slack
-    const __mmask8 m = __mmask8(touch);
-    const __m256i kv = _mm256_add_epi32(_mm256_set1_epi32(int(k)), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7));
-    auto put_i = [&](Index* to, __mmask8 mm, __m256i v) {
-      _mm256_storeu_si256(reinterpret_cast<__m256i*>(to), _mm256_maskz_compress_epi32(mm, v));
-    };
-    put_i(out.k + n, m, kv);
-    put_i(out.i + n, m, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(ia)));
-    put_i(out.j + n, m, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(ib)));
-    _mm512_storeu_pd(out.dx + n, _mm512_maskz_compress_pd(m, d.x.raw));
-    _mm512_storeu_pd(out.dy + n, _mm512_maskz_compress_pd(m, d.y.raw));
-    _mm512_storeu_pd(out.dz + n, _mm512_maskz_compress_pd(m, d.z.raw));
-    n += std::size_t(__builtin_popcount(touch));
-    const unsigned act = unsigned(_mm_cmpneq_epi8_mask(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(active + k)),
-                                                       _mm_setzero_si128())) & 0xFFu;
-    const __mmask8 am = __mmask8(act & ~touch);
-    put_i(apart + na, am, kv);
-    na += std::size_t(__builtin_popcount(unsigned(am)));
-#else
-    HWY_ALIGN double dx[kN], dy[kN], dz[kN];
-    hn::Store(d.x, D(), dx);
-    hn::Store(d.y, D(), dy);
-    hn::Store(d.z, D(), dz);
-    for (std::size_t l = 0; l < kN; ++l) {  // compress: every slot written, the cursors move on touch / apart
-      const unsigned tl = (touch >> l) & 1u;
-      out.k[n] = Index(k + l);
-      out.i[n] = ia[l];
-      out.j[n] = ib[l];
-      out.dx[n] = dx[l];
-      out.dy[n] = dy[l];
-      out.dz[n] = dz[l];
-      n += tl;
-      apart[na] = Index(k + l);
-      na += (tl ^ 1u) & unsigned(active[k + l] != 0);
-    }
-#endif
+    n = put_touching(out, n, k, ia, ib, d, touch);
+    unsigned act = 0;
+    for (std::size_t l = 0; l < kN; ++l) act |= unsigned(active[k + l] != 0) << l;
+    for (unsigned am = act & ~touch; am != 0; am &= am - 1) apart[na++] = Index(k + std::size_t(__builtin_ctz(am)));
   }
   for (; k < k1; ++k) {  // the scalar tail: the same test, the same bits
-    const double* xa = x + 3 * std::ptrdiff_t(list.i[k]);
-    const double* xb = x + 3 * std::ptrdiff_t(list.j[k]);
-    const double dx = xb[0] - xa[0], dy = xb[1] - xa[1], dz = xb[2] - xa[2];
-    if ((dx * dx + dy * dy) + dz * dz < list.rsum[k] * list.rsum[k]) {
-      out.k[n] = Index(k);
-      out.i[n] = list.i[k];
-      out.j[n] = list.j[k];
-      out.dx[n] = dx;
-      out.dy[n] = dy;
-      out.dz[n] = dz;
+    if (touching_one(out, n, k, x, list)) {
       ++n;
     } else if (active[k]) {
       apart[na++] = Index(k);
