@@ -250,6 +250,33 @@ HWY_INLINE bool touching_one(const Touching& out, std::size_t n, std::size_t k, 
 
 // ---- pieces of the contact laws ----------------------------------------------------------------
 
+/// sphere_sphere's normal and overlap from d = x_j - x_i: n = d/|d| (+z for coincident centres).
+struct PairGeometry {
+  V3 n;
+  V delta;
+};
+HWY_INLINE PairGeometry sphere_sphere(const V3& d, V ri, V rj) {
+  const V dist = sqrt(squared_norm(d));
+  const V3 n = select(hn::Gt(dist, splat(0)), V3{d.x / dist, d.y / dist, d.z / dist},
+                      V3{splat(0), splat(0), splat(1)});
+  return {n, ri + rj - dist};
+}
+
+/// sphere_inner_cylinder (the die at rest): the distance from the axis, the normal (+x on the
+/// axis) and the overlap with the cylinder of radius rc.
+struct DieGeometry {
+  V rho;
+  M off_axis;
+  V3 n;
+  V delta;
+};
+HWY_INLINE DieGeometry inner_cylinder(const V3& x, V r, double rc) {
+  const V rho = sqrt(x.x * x.x + x.y * x.y);
+  const M off_axis = hn::Gt(rho, splat(0));
+  const V3 n = select(off_axis, V3{x.x / rho, x.y / rho, splat(0)}, V3{splat(1), splat(0), splat(0)});
+  return {rho, off_axis, n, hn::Neg((splat(rc) - rho) - r)};
+}
+
 /// detail::rotate_into_plane, per lane. The root branch (a normal that turned by more than
 /// ~0.2 degrees in a step) is computed only when a lane takes it.
 HWY_INLINE V3 rotate_into_plane(const V3& s, const V3& n) {

@@ -143,10 +143,9 @@ std::size_t PaperPairs(const Touching& t, std::size_t q0, std::size_t q1, const 
     const V3 d{hn::LoadU(D(), t.dx + q), hn::LoadU(D(), t.dy + q), hn::LoadU(D(), t.dz + q)};
     // sphere_sphere
     const V ri = load_idx(p.r, ia), rj = load_idx(p.r, ib);
-    const V dist = sqrt(squared_norm(d));
-    const V3 n = select(hn::Gt(dist, splat(0)), V3{d.x / dist, d.y / dist, d.z / dist},
-                        V3{splat(0), splat(0), splat(1)});
-    const V delta = ri + rj - dist;
+    const PairGeometry g = sphere_sphere(d, ri, rj);
+    const V3& n = g.n;
+    const V delta = g.delta;
     const V r_star = ri * rj / (ri + rj);
     const V r_bridge = splat(2) * r_star;
     const V3 wa = load_idx3(p.w, ia), wb = load_idx3(p.w, ib);
@@ -226,10 +225,9 @@ std::size_t PaperApart(const Index* apart, std::size_t q0, std::size_t q1, const
     for (std::size_t l = 0; l < kN; ++l) ia[l] = list.i[ks[l]], ib[l] = list.j[ks[l]];
     const V3 d = load_idx3(p.x, ib) - load_idx3(p.x, ia);
     const V ri = load_idx(p.r, ia), rj = load_idx(p.r, ib);
-    const V dist = sqrt(squared_norm(d));
-    const V3 n = select(hn::Gt(dist, splat(0)), V3{d.x / dist, d.y / dist, d.z / dist},
-                        V3{splat(0), splat(0), splat(1)});
-    const V delta = ri + rj - dist;
+    const PairGeometry g = sphere_sphere(d, ri, rj);
+    const V3& n = g.n;
+    const V delta = g.delta;
     const V r_bridge = splat(2) * (ri * rj / (ri + rj));
     const V vol = load_idx(hb + L.volume, ks, S), s_rup = load_idx(hb + L.s_rup, ks, S);
     const M bridged = hn::Gt(vol, zero());  // ContactLaw::bridged
@@ -284,10 +282,11 @@ std::size_t PaperDie(const Index* cand, std::size_t q0, std::size_t q1, double r
     const V3 x = load_idx3(p.x, ci);
     const V r = load_idx(p.r, ci);
     // sphere_inner_cylinder, sphere_wall (wall at rest)
-    const V rho = sqrt(x.x * x.x + x.y * x.y);
-    const M off_axis = hn::Gt(rho, splat(0));
-    const V3 n = select(off_axis, V3{x.x / rho, x.y / rho, splat(0)}, V3{splat(1), splat(0), splat(0)});
-    const V delta = hn::Neg((splat(rc) - rho) - r);
+    const DieGeometry g = inner_cylinder(x, r, rc);
+    const V rho = g.rho;
+    const M off_axis = g.off_axis;
+    const V3& n = g.n;
+    const V delta = g.delta;
     const M touch_m = hn::Not(hn::Le(delta, splat(0)));
     const unsigned touch = bits(touch_m);
     const V vol0 = load_idx(hb + L.volume, ci, S);
