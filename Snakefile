@@ -67,6 +67,14 @@ rule accuracy_cost:
         figure_file(PROFILE, "fig12_accuracy_cost.pdf"),
 
 
+# The study's compression controls on the paper's profile itself (fidelity.at_scale): every
+# setting continues its seed's saved compaction of that profile.
+rule accuracy_cost_at_scale:
+    input:
+        [table_file(AT_SCALE_PROFILE, "fidelity.csv"),
+         figure_file(AT_SCALE_PROFILE, "fig12_accuracy_cost_at_scale.pdf")] if AT_SCALE else [],
+
+
 rule stability:
     input:
         table_file(PROFILE, "stability_map.csv"),

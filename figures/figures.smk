@@ -188,6 +188,22 @@ rule fig12:
         "fig12_accuracy_cost.py"
 
 
+# Fig. 12 of the study at scale (fidelity.at_scale): the same figure from that profile's own table.
+rule fig12_at_scale:
+    input:
+        errors=f"{RESULTS}/{{profile}}/tables/fidelity.csv",
+    output:
+        pdf=f"{RESULTS}/{{profile}}/figures/fig12_accuracy_cost_at_scale.pdf",
+        png=f"{RESULTS}/{{profile}}/figures/fig12_accuracy_cost_at_scale.png",
+        csv=f"{RESULTS}/{{profile}}/figures/fig12_accuracy_cost_at_scale.csv",
+    log:
+        f"{RESULTS}/{{profile}}/figures/fig12_accuracy_cost_at_scale.log",
+    conda:
+        "../envs/python.yaml"
+    script:
+        "fig12_accuracy_cost.py"
+
+
 # Fig. 14: each headline output against the time-step fraction, one line per variant (the
 # ablation of the profile the accuracy-cost study varies).
 rule fig14:

@@ -28,6 +28,7 @@ PAPER_GENERATED = [
     "fidelity_numbers.tex",
     "table_profiles.tex",
     "table_fill.tex",
+    "table_at_scale.tex",
     "table_reported.tex",
     "reported_numbers.tex",
     "table_ablation.tex",
@@ -120,17 +121,24 @@ rule paper_tables:
 # The accuracy-cost table and the numbers of the study and of the stability map.
 rule paper_fidelity_tables:
     input:
-        errors=lambda wc: table_file(fidelity_profile(wc.profile), "fidelity.csv"),
-        stability=f"{RESULTS}/{{profile}}/tables/stability_map.csv",
-        profiles=f"{RESULTS}/{{profile}}/tables/profiles.csv",
+        unpack(lambda wc: {
+            "errors": table_file(fidelity_profile(wc.profile), "fidelity.csv"),
+            "stability": f"{RESULTS}/{wc.profile}/tables/stability_map.csv",
+            "profiles": f"{RESULTS}/{wc.profile}/tables/profiles.csv",
+            # the study at scale is in the paper of its own profile only
+            **({"at_scale": table_file(wc.profile, "fidelity.csv")} if at_scale(wc.profile)
+               else {}),
+        }),
     output:
         table=f"{RESULTS}/{{profile}}/paper/generated/table_accuracy.tex",
         numbers=f"{RESULTS}/{{profile}}/paper/generated/fidelity_numbers.tex",
         profiles=f"{RESULTS}/{{profile}}/paper/generated/table_profiles.tex",
         fill=f"{RESULTS}/{{profile}}/paper/generated/table_fill.tex",
+        at_scale=f"{RESULTS}/{{profile}}/paper/generated/table_at_scale.tex",
     params:
         case=str(FIDELITY.get("case", 1)),
         study_profile=lambda wc: fidelity_profile(wc.profile),
+        at_scale_profile=lambda wc: wc.profile,
     log:
         f"{RESULTS}/{{profile}}/paper/generated/make_fidelity_tables.log",
     conda:

@@ -10,6 +10,9 @@ Writes into OUTDIR:
   table_fill.tex       the fill's controls (gravity, generated packing): Bond number, loose
                        packing, cost, the errors of the compaction curve at stages A and B, of
                        p_c and of the strength (the outputs they are judged on)
+  table_at_scale.tex   the study at scale (fidelity.at_scale, the compression's controls on the
+                       paper's profile itself), as table_accuracy without p_c (a setting of the
+                       compression leaves it alone); "--" where the profile's paper has none
   fidelity_numbers.tex macros: per control the cheapest setting within 5 % and its saving in
                        wall time against the reference; the seed scatter of the profile's own
                        runs; the stability map's counts (tables/stability_map.csv)
@@ -55,7 +58,10 @@ FILL_OUTPUTS = (
     ("consolidation_pressure_pa", "$p_c$"),
     ("strength_pa", "$\\sigma_c$"),
 )
-GENERATED = ("table_accuracy.tex", "fidelity_numbers.tex", "table_profiles.tex", "table_fill.tex")
+GENERATED = ("table_accuracy.tex", "fidelity_numbers.tex", "table_profiles.tex", "table_fill.tex",
+             "table_at_scale.tex")
+# What the compression's controls can move (the study at scale): not p_c
+COMPRESS_OUTPUTS = OUTPUTS[1:]
 
 
 def table_profiles(profiles):
@@ -109,18 +115,45 @@ def within_mark(r):
     return mark
 
 
-def table_accuracy(errors):
+def table_accuracy(errors, outputs=OUTPUTS):
     rows = []
     for control, g in errors.groupby("control", sort=False):
         for _, r in g.sort_values("factor").iterrows():
             mark = within_mark(r)
             cells = [LABELS.get(control, tex_escape(control)), setting_cell(control, r),
                      f"{int(r['n_seeds'])}", fmt(r["cost_s"], 3)]
-            cells += [pct_cell(float(r[f"{x}_error"]), float(r[f"{x}_error_se"])) for x, _ in OUTPUTS]
+            cells += [pct_cell(float(r[f"{x}_error"]), float(r[f"{x}_error_se"])) for x, _ in outputs]
             rows.append(cells + [mark])
-    head = ["control", "setting", "seeds", "wall [s]"] + [f"{lab} [\\%]" for _, lab in OUTPUTS]
+    head = ["control", "setting", "seeds", "wall [s]"] + [f"{lab} [\\%]" for _, lab in outputs]
     head += ["$\\le$5\\,\\%"]
-    return tabular("llrr" + "r" * len(OUTPUTS) + "c", head, rows)
+    return tabular("llrr" + "r" * len(outputs) + "c", head, rows)
+
+
+def at_scale_numbers(m, errors, profile):
+    """Macros of the study at scale: its profile, seeds, runs, and per control the reference,
+    the cheapest setting within 5 % and the largest error of the profile's own setting."""
+    m.add("AtScaleRan", "1" if errors is not None else "0", "1: the paper has the study at scale")
+    m.add("AtScaleProfile", tex_escape(str(profile or "--")), "the profile of the study at scale")
+    if errors is None:
+        return
+    base = errors[errors["factor"] == 1.0].iloc[0]
+    m.add("AtScaleSeeds", f"{int(base['n_seeds'])}", "seeds per setting, at scale")
+    m.add("AtScaleRuns", f"{int(errors['n_seeds'].sum() - (errors['factor'] == 1.0).sum() * base['n_seeds'] + base['n_seeds'])}",
+          "runs of the study at scale")
+    m.add("AtScaleBaseWallS", fmt(base["cost_s"], 3), "s, the profile's own compression")
+    for x, _ in COMPRESS_OUTPUTS:
+        sc = float(base[x + "_scatter"])
+        m.add(f"AtScaleSeedScatter{camel(x)}Pct", f"{100 * sc:.1f}" if math.isfinite(sc) else "--")
+    for control, g in errors.groupby("control", sort=False):
+        name = "AtScale" + camel(control)
+        ref = g[g["factor"] == g["reference"]].iloc[0]
+        own = g[g["factor"] == 1.0].iloc[0]
+        m.add(f"{name}ReferenceSetting", setting_cell(control, ref))
+        worst = max(abs(float(own[f"{x}_error"])) for x, _ in COMPRESS_OUTPUTS)
+        m.add(f"{name}OwnMaxErrorPct", f"{100 * worst:.1f}",
+              "largest |error| of the profile's own setting against the reference")
+        best = g[g["cheapest_within_5pct"]]
+        m.add(f"{name}CheapestSetting", setting_cell(control, best.iloc[0]) if len(best) else "--")
 
 
 def table_fill(errors):
@@ -199,18 +232,23 @@ def numbers(errors, stability, case, profile):
     return m
 
 
-def build(outdir, errors_csv, stability_csv=None, case="1", profile="smoke", profiles_csv=None):
+def build(outdir, errors_csv, stability_csv=None, case="1", profile="smoke", profiles_csv=None,
+          at_scale_csv=None, at_scale_profile=None):
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
     errors = pd.read_csv(errors_csv)
     stability = pd.read_csv(stability_csv) if stability_csv else None
+    at_scale = pd.read_csv(at_scale_csv) if at_scale_csv else None
     m = numbers(errors, stability, case, profile)
+    at_scale_numbers(m, at_scale, at_scale_profile)
     files = {
         "table_accuracy.tex": table_accuracy(errors),
         "fidelity_numbers.tex": m.text("Numbers of the accuracy-cost study and the stability map."),
         "table_profiles.tex": (table_profiles(pd.read_csv(profiles_csv)) if profiles_csv
                                else "--\n"),
         "table_fill.tex": table_fill(errors),
+        "table_at_scale.tex": (table_accuracy(at_scale, COMPRESS_OUTPUTS) if at_scale is not None
+                               else "--\n"),
     }
     write_files(outdir, files)
     return m
@@ -226,8 +264,10 @@ def main(argv):
 
 def run_from_snakemake(sm):
     with open(sm.log[0], "w") as log:
+        at_scale = sm.input.get("at_scale") or None
         m = build(Path(sm.output.table).parent, sm.input.errors, sm.input.stability,
-                  sm.params.case, sm.params.study_profile, sm.input.profiles)
+                  sm.params.case, sm.params.study_profile, sm.input.profiles,
+                  at_scale, sm.params.at_scale_profile if at_scale else None)
         for name, (value, _) in m.items.items():
             log.write(f"{name} = {value}\n")
 

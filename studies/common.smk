@@ -261,13 +261,54 @@ def fidelity_point(control, factor):
     return control, point_name(factor)
 
 
-def fidelity_settings():
+# The study at scale: some controls of the same study on another (larger) profile itself, with
+# their own factors and seeds (`fidelity.at_scale`); its tables are that profile's.
+AT_SCALE = FIDELITY.get("at_scale", {}) or {}
+AT_SCALE_CONTROLS = {}
+if AT_SCALE:
+    if str(AT_SCALE.get("profile")) not in config["profiles"]:
+        raise ValueError(f"fidelity.at_scale.profile {AT_SCALE.get('profile')!r} is not a profile; "
+                         f"defined: {sorted(config['profiles'])}")
+    for _name, _own in (AT_SCALE.get("controls") or {}).items():
+        if _name not in (FIDELITY.get("controls") or {}):
+            raise ValueError(f"fidelity.at_scale.controls names {_name!r}, which "
+                             f"fidelity.controls does not define; defined: "
+                             f"{sorted(FIDELITY.get('controls') or {})}")
+        _c = {**FIDELITY["controls"][_name], **(_own or {})}
+        if float(_c.get("reference", 1.0)) not in [float(f) for f in _c["factors"]]:
+            raise ValueError(f"fidelity.at_scale control {_name!r}: reference "
+                             f"{_c.get('reference')!r} is not one of its factors {_c['factors']}")
+        AT_SCALE_CONTROLS[_name] = _c
+    if not AT_SCALE_CONTROLS:
+        raise ValueError("fidelity.at_scale needs `controls` (control: {factors, reference}, "
+                         "or {} for the study's own)")
+AT_SCALE_PROFILE = str(AT_SCALE["profile"]) if AT_SCALE else None
+AT_SCALE_SEEDS = [int(s) for s in AT_SCALE.get("seeds", [1])] if AT_SCALE else []
+
+
+def at_scale(profile):
+    """Whether the study on `profile` is the at-scale one (not the study's own profile, where
+    the whole study runs)."""
+    return profile == AT_SCALE_PROFILE and profile != fidelity_profile(PROFILE)
+
+
+def study_controls(profile):
+    """The controls the study runs on `profile`: the at-scale ones on the at-scale profile."""
+    return AT_SCALE_CONTROLS if at_scale(profile) else FIDELITY_CONTROLS
+
+
+def study_seeds(profile):
+    return AT_SCALE_SEEDS if at_scale(profile) else FIDELITY_SEEDS
+
+
+def fidelity_settings(profile):
     """Every (control, factor, seed) of the study, the shared factor-1 runs once per control."""
     out = []
-    for name, c in FIDELITY_CONTROLS.items():
+    seeds_all = study_seeds(profile)
+    for name, c in study_controls(profile).items():
         one_seed = {float(f) for f in c.get("one_seed", [])}
         for f in c["factors"]:
-            seeds = FIDELITY_SEEDS[:1] if float(f) in one_seed else FIDELITY_SEEDS
+            seeds = seeds_all[:1] if float(f) in one_seed else seeds_all
             out += [(name, float(f), s) for s in seeds]
     return out
 
@@ -290,7 +331,7 @@ def fidelity_run_path(profile, control, factor, seed):
 def fidelity_runs(wildcards):
     """Run files of the study, each once (in the order of fidelity_settings)."""
     seen = []
-    for c, f, s in fidelity_settings():
+    for c, f, s in fidelity_settings(wildcards.profile):
         path = fidelity_run_path(wildcards.profile, c, f, s)
         if path not in seen:
             seen.append(path)
@@ -302,9 +343,9 @@ def fidelity_rows(wildcards):
     return [
         {"control": c, "factor": f, "seed": s,
          "run": fidelity_run_path(wildcards.profile, c, f, s),
-         "reference": float(FIDELITY_CONTROLS[c].get("reference", 1.0)),
-         "label": FIDELITY_CONTROLS[c].get("label", c)}
-        for c, f, s in fidelity_settings()
+         "reference": float(study_controls(wildcards.profile)[c].get("reference", 1.0)),
+         "label": study_controls(wildcards.profile)[c].get("label", c)}
+        for c, f, s in fidelity_settings(wildcards.profile)
     ]
 
 
@@ -319,14 +360,15 @@ def fidelity_sets(wildcards):
 def fidelity_state(wildcards):
     """The saved state a setting continues: the fill or compaction of its seed that the
     control's keys leave alone (state_chain)."""
-    paths = [] if wildcards.control == "base" else FIDELITY_CONTROLS[wildcards.control]["keys"]
+    paths = ([] if wildcards.control == "base"
+             else study_controls(wildcards.profile)[wildcards.control]["keys"])
     return state_chain(wildcards.profile, str(FIDELITY["case"]), int(wildcards.seed), paths)[-1:]
 
 
 def fidelity_scales(wildcards):
     if wildcards.control == "base":
         return []
-    c = FIDELITY_CONTROLS[wildcards.control]
+    c = study_controls(wildcards.profile)[wildcards.control]
     keys = c["keys"]
     powers = c.get("powers", [1] * len(keys))
     integer = c.get("integer", [False] * len(keys))

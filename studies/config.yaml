@@ -115,6 +115,16 @@ fidelity:
       reference: 1.0
       outputs: [pressure_at_stage_a_pa, pressure_at_stage_b_pa, consolidation_pressure_pa,
                 strength_pa]
+  # The study at the paper's scale (target `accuracy_cost_at_scale`, tables of that profile): the
+  # controls of the unconfined compression on the profile itself, every setting continuing its
+  # seed's saved compaction. A control here takes the study's definition above, with its own
+  # `factors` and `reference` where given.
+  at_scale:
+    profile: paper
+    seeds: [1, 2]
+    controls:
+      compress_time_step: {factors: [0.5, 1.0, 2.0], reference: 0.5}
+      punch_speed: {factors: [0.5, 1.0, 2.0], reference: 0.5}
 
 # Ablation of the time step (Fig. 14, tables ablation*.csv): case `fidelity.case` of
 # `fidelity.profile` at each factor of the fidelity control `control`, once per variant: one

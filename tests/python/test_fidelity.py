@@ -157,6 +157,36 @@ def test_default_study_expands(tmp_path):
     assert n_runs == expected
 
 
+def test_study_at_scale_expands_on_its_profile(tmp_path):
+    """fidelity.at_scale: its controls (the study's keys, its own factors) on its profile, each
+    setting continuing that seed's compaction; the profile's seed-1 run is the case run."""
+    with open(REPO / "studies/config.yaml") as f:
+        at = yaml.safe_load(f)["fidelity"]["at_scale"]
+    dry = snakemake("-n", f"{tmp_path}/{at['profile']}/tables/fidelity.csv",
+                    "--config", "profile=smoke", f"results={tmp_path}")
+    assert dry.returncode == 0, dry.stdout + dry.stderr
+    runs = [l.split("output: ")[1].split(",")[0] for l in dry.stdout.splitlines()
+            if "output: " in l and "/fidelity/" in l and l.strip().split(",")[0].endswith("run.h5")]
+    seeds = len(at["seeds"])
+    expected = seeds - 1 + sum(seeds for c in at["controls"].values()
+                               for f in c["factors"] if float(f) != 1.0)
+    assert len(runs) == expected, runs
+    assert all(f"/{at['profile']}/fidelity/" in r for r in runs)
+    # a compression control recompacts nothing: one fill and one compaction per seed
+    states = [l for l in dry.stdout.splitlines() if l.startswith("rule compacted_state:")]
+    assert len(states) == seeds
+
+
+def test_study_at_scale_refuses_an_unknown_control(tmp_path):
+    overlay = tmp_path / "overlay.yaml"
+    overlay.write_text(yaml.safe_dump({"fidelity": {"at_scale": {
+        "profile": "paper", "seeds": [1], "controls": {"punch_sped": {}}}}}))
+    dry = snakemake("-n", "all", "--configfile", "studies/config.yaml", str(overlay),
+                    "--config", "profile=smoke", f"results={tmp_path}")
+    assert dry.returncode != 0
+    assert "fidelity.at_scale.controls names 'punch_sped'" in dry.stdout + dry.stderr
+
+
 def _errors(control, factors, reference, errs, se=0.0):
     rows = []
     for f, e in zip(factors, errs):
