@@ -129,6 +129,19 @@ def table_accuracy(errors, outputs=OUTPUTS):
     return tabular("llrr" + "r" * len(outputs) + "c", head, rows)
 
 
+def study_head(m, errors, name, scatter_name, outputs):
+    """{name}Seeds, {name}Runs (the factor-1 runs counted once), {name}BaseWallS and the seed
+    scatter of each output at the profile's own setting, {scatter_name}SeedScatter<Output>Pct."""
+    base = errors[errors["factor"] == 1.0].iloc[0]
+    m.add(f"{name}Seeds", f"{int(base['n_seeds'])}", "seeds per setting")
+    runs = errors["n_seeds"].sum() - (errors["factor"] == 1.0).sum() * base["n_seeds"] + base["n_seeds"]
+    m.add(f"{name}Runs", f"{int(runs)}", "runs of the study")
+    m.add(f"{name}BaseWallS", fmt(base["cost_s"], 3), "s, the profile's own setting")
+    for x, _ in outputs:
+        sc = float(base[x + "_scatter"])
+        m.add(f"{scatter_name}SeedScatter{camel(x)}Pct", f"{100 * sc:.1f}" if math.isfinite(sc) else "--")
+
+
 def at_scale_numbers(m, errors, profile):
     """Macros of the study at scale: its profile, seeds, runs, and per control the reference,
     the cheapest setting within 5 % and the largest error of the profile's own setting."""
@@ -136,14 +149,7 @@ def at_scale_numbers(m, errors, profile):
     m.add("AtScaleProfile", tex_escape(str(profile or "--")), "the profile of the study at scale")
     if errors is None:
         return
-    base = errors[errors["factor"] == 1.0].iloc[0]
-    m.add("AtScaleSeeds", f"{int(base['n_seeds'])}", "seeds per setting, at scale")
-    m.add("AtScaleRuns", f"{int(errors['n_seeds'].sum() - (errors['factor'] == 1.0).sum() * base['n_seeds'] + base['n_seeds'])}",
-          "runs of the study at scale")
-    m.add("AtScaleBaseWallS", fmt(base["cost_s"], 3), "s, the profile's own compression")
-    for x, _ in COMPRESS_OUTPUTS:
-        sc = float(base[x + "_scatter"])
-        m.add(f"AtScaleSeedScatter{camel(x)}Pct", f"{100 * sc:.1f}" if math.isfinite(sc) else "--")
+    study_head(m, errors, "AtScale", "AtScale", COMPRESS_OUTPUTS)
     for control, g in errors.groupby("control", sort=False):
         name = "AtScale" + camel(control)
         ref = g[g["factor"] == g["reference"]].iloc[0]
@@ -182,14 +188,7 @@ def numbers(errors, stability, case, profile):
     m = Macros()
     m.add("FidelityCase", tex_escape(str(case)), "the case the study reruns")
     m.add("FidelityProfile", tex_escape(str(profile)), "the profile the study varies")
-    base = errors[errors["factor"] == 1.0].iloc[0]
-    m.add("FidelitySeeds", f"{int(base['n_seeds'])}", "seeds per setting")
-    m.add("FidelityRuns", f"{int(errors['n_seeds'].sum() - (errors['factor'] == 1.0).sum() * base['n_seeds'] + base['n_seeds'])}",
-          "runs of the study")
-    m.add("FidelityBaseWallS", fmt(base["cost_s"], 3), "s, profile's own setting")
-    for x, _ in OUTPUTS:
-        sc = float(base[x + "_scatter"])
-        m.add(f"SeedScatter{camel(x)}Pct", f"{100 * sc:.1f}" if math.isfinite(sc) else "--")
+    study_head(m, errors, "Fidelity", "", OUTPUTS)
     for control, g in errors.groupby("control", sort=False):
         name = camel(control)
         ref = g[g["factor"] == g["reference"]].iloc[0]
