@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "contact/tangential_mindlin_deresiewicz.hpp"  // detail::rotate_into_plane
+#include "core/team.hpp"
 #include "simd/bond_kernels.hpp"
 #include "simd/dispatch.hpp"
 
@@ -162,12 +163,10 @@ void BondSet::apply(Particles& p, Real dt, Real time, long step, Real top_z) {
   const double* v = p.v[0].data();
   const double* w = p.w[0].data();
   if (defer_.size() < nb) defer_.resize(nb);
-  bool any_broke = false;
+  int any_broke = 0;
   // Each thread takes a block of whole batches of kMaxWidth bonds (the last block the rest):
   // every bond is updated alone, so the split changes no bit.
-#pragma omp parallel reduction(|| : any_broke)
-  {
-    const std::size_t nt = std::size_t(omp_get_num_threads()), t = std::size_t(omp_get_thread_num());
+  team([&](std::size_t t, std::size_t nt) {
     const std::size_t batches = (nb + simd::kMaxWidth - 1) / simd::kMaxWidth;
     const std::size_t k0 = std::min(nb, batches * t / nt * simd::kMaxWidth);
     const std::size_t k1 = std::min(nb, batches * (t + 1) / nt * simd::kMaxWidth);
@@ -178,8 +177,11 @@ void BondSet::apply(Particles& p, Real dt, Real time, long step, Real top_z) {
     for (; k < k1; ++k)
       if (state_[k] == BreakMode::Intact) broke |= update_one(p, k, dt);
     for (std::size_t q = 0; q < n_deferred; ++q) broke |= update_one(p, std::size_t(deferred[q]), dt);
-    any_broke = any_broke || broke;
-  }
+    if (broke) {
+#pragma omp atomic write
+      any_broke = 1;
+    }
+  });
   // the break log in bond order: the same with any thread count and target
   if (any_broke)
     for (std::size_t k = 0; k < nb; ++k) {
@@ -197,10 +199,9 @@ void BondSet::apply(Particles& p, Real dt, Real time, long step, Real top_z) {
   // subtracts F (x + (-1) y is x - y to the bit) and adds its moment.
   const Vec3* mom[2] = {ma_.data(), mb_end_.data()};
   static constexpr Real kSign[2] = {1.0, -1.0};  // a load, not a branch on the end
-#pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) {
+  parallel_for(n, [&](std::size_t i) {
     const Index q0 = start_[i], q1 = start_[i + 1];
-    if (q0 == q1) continue;
+    if (q0 == q1) return;
     Vec3 f = Vec3::Zero(), t = Vec3::Zero();
     for (Index q = q0; q < q1; ++q) {
       const Index e = ends_[q], k = e >> 1, end = e & 1;
@@ -209,7 +210,7 @@ void BondSet::apply(Particles& p, Real dt, Real time, long step, Real top_z) {
     }
     p.f[i] += f;
     p.t[i] += t;
-  }
+  });
 }
 
 Real BondSet::energy() const {

@@ -3,6 +3,7 @@
 #include <vector>
 
 #include "core/particles.hpp"
+#include "core/team.hpp"
 
 namespace dem {
 
@@ -69,13 +70,12 @@ T blocked_sum(std::size_t n, F&& term) {
   constexpr std::size_t kBlocks = 64;
   T part[kBlocks];
   const std::size_t bs = (n + kBlocks - 1) / kBlocks;
-#pragma omp parallel for schedule(static)
-  for (std::size_t b = 0; b < kBlocks; ++b) {
+  parallel_for(kBlocks, [&](std::size_t b) {
     T s{};
     const std::size_t e = std::min(n, (b + 1) * bs);
     for (std::size_t k = b * bs; k < e; ++k) s += term(k);
     part[b] = s;
-  }
+  });
   T total{};
   for (std::size_t b = 0; b < kBlocks; ++b) total += part[b];
   return total;

@@ -18,8 +18,7 @@ template <class Law>
 inline void Engine<Law>::gather(System& s) {
   const std::size_t n = s.p.size();
   if constexpr (Law::kMoments) roll_.resize(n);
-#pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) gather_one(s, i);
+  parallel_for(n, [&](std::size_t i) { gather_one(s, i); });
 }
 
 /// Weight + pair forces (and torques, rolling moments) of particle i: its pairs as first,
@@ -66,9 +65,8 @@ inline void Engine<Law>::apply_moments(System& s, Real dt) {
   const std::size_t n = p.size();
   const bool capped = Law::moments_capped(pp_);
   const bool lanes = Law::Rolling::kParticleCap && capped && simd::lanes();
-#pragma omp parallel
-  {
-    const auto [i0, i1] = thread_particles(n, std::size_t(omp_get_num_threads()), std::size_t(omp_get_thread_num()));
+  team([&](std::size_t t, std::size_t nt) {
+    const auto [i0, i1] = thread_particles(n, nt, t);
     if (lanes) {  // the same bits
       simd::add_capped_moments(reinterpret_cast<const double*>(roll_.data()),
                                reinterpret_cast<const double*>(p.w.data()), p.inv_I.data(),
@@ -78,7 +76,7 @@ inline void Engine<Law>::apply_moments(System& s, Real dt) {
     } else {
       for (std::size_t i = i0; i < i1; ++i) p.t[i] += roll_[i];
     }
-  }
+  });
 }
 
 }  // namespace dem

@@ -17,10 +17,9 @@ inline Observables Engine<Law>::observe(const System& s) {
   } add_time{times_.observe, t_obs0};
   const Particles& p = s.p;
   const std::size_t np = list_.size(), n = p.size();
-#pragma omp parallel for schedule(static)
-  for (std::size_t k = 0; k < np; ++k) {
+  parallel_for(np, [&](std::size_t k) {
     obs_fn_[k] = obs_ft_[k] = obs_ov_[k] = obs_e_[k] = 0;
-    if (!active_[k]) continue;
+    if (!active_[k]) return;
     const Index a = list_.i[k], b = list_.j[k];
     const ContactGeometry g = sphere_sphere(p.x[a], p.x[b], p.r[a], p.r[b], p.v[a], p.v[b],
                                             p.w[a], p.w[b], list_.m_star[k]);
@@ -31,7 +30,7 @@ inline Observables Engine<Law>::observe(const System& s) {
     obs_ft_[k] = pf.ft;
     obs_ov_[k] = g.delta;
     obs_e_[k] = pf.energy;
-  }
+  });
   Real wall_energy = 0;
   for (int w = 0; w < Walls::kCount; ++w) {
     const std::size_t nc = cand_[w].size();
@@ -39,10 +38,9 @@ inline Observables Engine<Law>::observe(const System& s) {
     wall_ft_[w].assign(nc, 0);
     wall_ov_[w].assign(nc, 0);
     wall_e_[w].assign(nc, 0);
-#pragma omp parallel for schedule(static)
-    for (std::size_t q = 0; q < nc; ++q) {
+    parallel_for(nc, [&](std::size_t q) {
       const Index i = cand_[w][q];
-      if (!wall_active_[w][i]) continue;
+      if (!wall_active_[w][i]) return;
       const ContactGeometry g = wall_geometry(s, w, i);
       History copy = wall_hist_[w][i];
       const PairForce pf =
@@ -51,7 +49,7 @@ inline Observables Engine<Law>::observe(const System& s) {
       wall_ft_[w][q] = pf.ft;
       wall_ov_[w][q] = g.delta;
       wall_e_[w][q] = pf.energy;
-    }
+    });
     wall_energy += blocked_sum<Real>(nc, [&](std::size_t q) { return wall_e_[w][q]; });
   }
   Observables o;

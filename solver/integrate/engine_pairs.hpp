@@ -31,13 +31,12 @@ inline void Engine<Law>::pair_pass(System& s, Real dt) {
         return;
       }
     }
-#pragma omp parallel for schedule(dynamic, 1024)
-    for (std::size_t k = 0; k < np; ++k) {
+    parallel_for_dynamic(np, 1024, [&](std::size_t k) {
       if (touching(p, k))
         contact_pair(p, k, dt);
       else if (active_[k])
         apart_pair(p, k);
-    }
+    });
   } else {
     const std::size_t nthreads = std::size_t(omp_get_max_threads());
     if (touching_.size() < nthreads) touching_.resize(nthreads);
@@ -48,10 +47,7 @@ inline void Engine<Law>::pair_pass(System& s, Real dt) {
     const simd::PairArrays pl{list_.i.data(), list_.j.data(), list_.rsum.data(), list_.m_star.data()};
     const simd::PairState ps{reinterpret_cast<double*>(hist_.data()), reinterpret_cast<double*>(fpair_.data()),
                              reinterpret_cast<double*>(arm_.data()), active_.data()};
-#pragma omp parallel
-    {
-      const std::size_t nt = std::size_t(omp_get_num_threads());
-      const std::size_t t = std::size_t(omp_get_thread_num());
+    team([&](std::size_t t, std::size_t nt) {
       // each thread a run of whole rows (particles [plo, phi)), about np/nt pairs
       const std::size_t plo = t == 0 ? 0 : row_split(np * t / nt);
       const std::size_t phi = t + 1 == nt ? p.size() : row_split(np * (t + 1) / nt);
@@ -118,7 +114,7 @@ inline void Engine<Law>::pair_pass(System& s, Real dt) {
       gather_done(hi);
 #pragma omp barrier
       gather_deferred(s, t, nt);
-    }
+    });
   }
 }
 
@@ -161,10 +157,7 @@ inline bool Engine<Law>::bridge_lane_pass(System& s, Real dt) {
     for (; a < n_apart; ++a) apart_pair(p, std::size_t(apart[a]));
     acting_[t] += n_touch + n_apart;
   };
-#pragma omp parallel
-  {
-    const std::size_t nt = std::size_t(omp_get_num_threads());
-    const std::size_t t = std::size_t(omp_get_thread_num());
+  team([&](std::size_t t, std::size_t nt) {
     const simd::Touching tb = touching_[t].fit(kBridgeChunk);
     std::vector<Index>& apart = apart_[t];
     apart.resize(kBridgeChunk + simd::kMaxWidth);  // the sweep writes a batch past the last
@@ -197,7 +190,7 @@ inline bool Engine<Law>::bridge_lane_pass(System& s, Real dt) {
 #pragma omp barrier
       gather_deferred(s, t, nt);
     }
-  }
+  });
   return by_rows;
 }
 

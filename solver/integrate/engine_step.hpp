@@ -40,26 +40,28 @@ inline void Engine<Law>::step_impl(System& s, Real dt) {
   const bool lanes = simd::lanes();
   simd::ParticleArrays pa = arrays(p);
   double t0 = omp_get_wtime();
-#pragma omp parallel
-  {
-    const auto [i0, i1] = thread_particles(n, std::size_t(omp_get_num_threads()), std::size_t(omp_get_thread_num()));
+  team([&](std::size_t t, std::size_t nt) {
+    const auto [i0, i1] = thread_particles(n, nt, t);
     if (lanes)
       simd::kick_first(pa, i0, i1, h, dt, alpha, kDamp, kRot);
     else
       kick::first<kDamp, kRot>(p, i0, i1, h, dt, alpha);
-  }
+  });
   s.walls.top_z += s.walls.top_vz * dt;
   times_.integrate += omp_get_wtime() - t0;
   forces(s, dt);
   pa = arrays(p);  // a list build re-sorts the particles into new arrays
   t0 = omp_get_wtime();
   int bad = 0;
-#pragma omp parallel reduction(| : bad)
-  {
-    const auto [i0, i1] = thread_particles(n, std::size_t(omp_get_num_threads()), std::size_t(omp_get_thread_num()));
-    bad |= int(lanes ? simd::kick_second(pa, i0, i1, h, dt, alpha, kDamp, kRot)
-                     : kick::second<kDamp, kRot>(p, i0, i1, h, dt, alpha));
-  }
+  team([&](std::size_t t, std::size_t nt) {
+    const auto [i0, i1] = thread_particles(n, nt, t);
+    const int mine = int(lanes ? simd::kick_second(pa, i0, i1, h, dt, alpha, kDamp, kRot)
+                               : kick::second<kDamp, kRot>(p, i0, i1, h, dt, alpha));
+    if (mine) {
+#pragma omp atomic
+      bad |= mine;
+    }
+  });
   s.time += dt;
   ++s.step;
   times_.integrate += omp_get_wtime() - t0;
@@ -169,8 +171,7 @@ inline void Engine<Law>::rebuild(System& s) {
   obs_ov_.assign(np, 0);
   obs_e_.assign(np, 0);
   if (!old.empty()) {
-#pragma omp parallel for schedule(static)
-    for (std::size_t k = 0; k < np; ++k) {
+    parallel_for(np, [&](std::size_t k) {
       const std::uint64_t kk = key(p.id[list_.i[k]], p.id[list_.j[k]]);
       auto it = std::lower_bound(old.begin(), old.end(), std::make_pair(kk, Index(-1)));
       if (it != old.end() && it->first == kk) {
@@ -178,7 +179,7 @@ inline void Engine<Law>::rebuild(System& s) {
         if (old_first[it->second] != p.id[list_.i[k]]) Law::swap_ends(hist_[k]);
         active_[k] = 1;
       }
-    }
+    });
   }
   // Wall candidates: particles within the skin of a wall surface, and those a bridge
   // holds to it (active ones: a bridge forms only on contact).

@@ -29,10 +29,7 @@ inline void Engine<Law>::wall_pass(System& s, Real dt) {
   WallAcc part[Walls::kCount][kWallBlocks];
   const std::size_t n = s.p.size();
   const std::size_t nb = (n + kBatch - 1) / kBatch;  // the kicks' batches
-#pragma omp parallel
-  {
-    const std::size_t nt = std::size_t(omp_get_num_threads());
-    const std::size_t t = std::size_t(omp_get_thread_num());
+  team([&](std::size_t t, std::size_t nt) {
     // schedule(static): the first nb % nt threads take one batch more
     const std::size_t per = nb / nt, extra = nb % nt;
     auto owner = [&](std::size_t i) {
@@ -54,7 +51,7 @@ inline void Engine<Law>::wall_pass(System& s, Real dt) {
       }
 #pragma omp barrier
     }
-  }
+  });
   WallLoads loads;
   for (int w = 0; w < Walls::kCount; ++w) {
     WallAcc a;

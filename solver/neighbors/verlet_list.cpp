@@ -5,6 +5,8 @@
 #include <cmath>
 #include <numeric>
 
+#include "core/team.hpp"
+
 namespace dem {
 
 bool VerletList::needs_rebuild(const Particles& p) const {
@@ -12,6 +14,10 @@ bool VerletList::needs_rebuild(const Particles& p) const {
   const Real lim2 = 0.25 * skin_ * skin_;
   const std::size_t n = p.size();
   int flag = 0;
+  if (!threaded()) {
+    for (std::size_t k = 0; k < n; ++k) flag |= (p.x[k] - x_build_[k]).squaredNorm() > lim2;
+    return flag != 0;
+  }
 #pragma omp parallel for schedule(static) reduction(| : flag)
   for (std::size_t k = 0; k < n; ++k) flag |= (p.x[k] - x_build_[k]).squaredNorm() > lim2;
   return flag != 0;
@@ -106,12 +112,11 @@ std::vector<Index> VerletList::build(Particles& p, PairList& out,
       }
     }
   };
-#pragma omp parallel for schedule(dynamic, 256)
-  for (Index a = 0; a < n; ++a) {
+  parallel_for_dynamic(n, 256, [&](Index a) {
     Index cnt = 0;
     visit(a, [&](Index) { ++cnt; });
     row_count[a + 1] = cnt;
-  }
+  });
   out.first_start.assign(n + 1, 0);
   for (Index a = 0; a < n; ++a) out.first_start[a + 1] = out.first_start[a] + row_count[a + 1];
   const Index np = out.first_start[n];
@@ -120,8 +125,7 @@ std::vector<Index> VerletList::build(Particles& p, PairList& out,
   out.rsum.resize(np);
   out.r_star.resize(np);
   out.m_star.resize(np);
-#pragma omp parallel for schedule(dynamic, 256)
-  for (Index a = 0; a < n; ++a) {
+  parallel_for_dynamic(n, 256, [&](Index a) {
     Index k = out.first_start[a];
     visit(a, [&](Index b) {
       out.i[k] = a;
@@ -129,14 +133,13 @@ std::vector<Index> VerletList::build(Particles& p, PairList& out,
       ++k;
     });
     std::sort(out.j.begin() + out.first_start[a], out.j.begin() + k);
-  }
-#pragma omp parallel for schedule(static)
-  for (Index k = 0; k < np; ++k) {
+  });
+  parallel_for(np, [&](Index k) {
     const Index a = out.i[k], b = out.j[k];
     out.rsum[k] = p.r[a] + p.r[b];
     out.r_star[k] = p.r[a] * p.r[b] / (p.r[a] + p.r[b]);
     out.m_star[k] = 1.0 / (p.inv_m[a] + p.inv_m[b]);
-  }
+  });
   // Second-occurrence index (counting sort by j, pairs ascending).
   out.second_start.assign(n + 1, 0);
   for (Index k = 0; k < np; ++k) ++out.second_start[out.j[k] + 1];
