@@ -29,7 +29,7 @@ import pandas as pd
 import style  # noqa: I100 (sets the Agg backend before pyplot is imported anywhere)
 
 import matplotlib.pyplot as plt  # noqa: E402,I100
-from matplotlib.ticker import NullFormatter  # noqa: E402
+from matplotlib.ticker import FormatStrFormatter, NullFormatter  # noqa: E402
 
 OUTPUTS = (
     ("consolidation_pressure_pa", "consolidation pressure", "#1f77b4", "o"),
@@ -129,10 +129,13 @@ def build_figure(errors):
                         xytext=(2, 3), textcoords="offset points")
         ax.axhline(5.0, color="k", lw=0.7, ls="--")
         ax.set_xscale("log")
-        ax.xaxis.set_minor_formatter(NullFormatter())
+        costs = g["cost_s"].to_numpy(float)
+        # under a decade of cost (the study at scale) there is no major tick: name the minor ones
+        narrow = np.nanmax(costs) < 10 * np.nanmin(costs)
+        ax.xaxis.set_minor_formatter(FormatStrFormatter("%g") if narrow else NullFormatter())
         ax.set_yscale("log")
         ax.set_ylim(FLOOR, 200)
-        ax.set_xlabel("wall time per run, one core [s]")
+        ax.set_xlabel("cost per run [s]")
         ax.set_ylabel("|error| [%]")
         ax.set_title(TITLES.get(control, control.replace("_", " ")))
     for ax in list(axes.flat)[len(controls):]:
