@@ -276,8 +276,11 @@ class Chain:
     def kill_when(self, condition):
         """Start and kill the run as soon as its checkpoint meets condition(attrs)."""
         proc = self.start()
+        self.seen = []  # (stage, step) of each checkpoint that the polling saw
         while proc.poll() is None:
             a = peek_checkpoint(self.ckpt)
+            if a is not None and (not self.seen or self.seen[-1] != (a["stage"], a["step"])):
+                self.seen.append((a["stage"], int(a["step"])))
             if a is not None and a != self.before and condition(a):
                 proc.send_signal(signal.SIGKILL)
                 break
@@ -338,15 +341,19 @@ def resumed_in(ref, name, stage, min_step=0, threads=1):
     """A chain killed once its checkpoint is in `stage` at step >= min_step, then resumed to
     completion (with `threads`) and checked; tried again (at most twice) where the kill came
     too late for that stage."""
+    seen = []
     for attempt in range(3):
         chain = Chain(ref, f"{name}_{attempt}")
         completed = chain.kill_when(lambda a: a["stage"] == stage and a["step"] >= min_step)
+        seen.append(chain.seen[-4:])
         if not completed:
             chain.finish(threads)
         chain.check_final()
         if [s for s, _ in chain.resumed_from] == [stage]:
             return chain
-    raise AssertionError(f"three kills missed the {stage} stage: {chain.resumed_from}")
+    raise AssertionError(f"three kills missed the {stage} stage at step >= {min_step} of "
+                         f"{ref.total_steps}: resumed from {chain.resumed_from}; the last "
+                         f"checkpoints seen in each try: {seen}")
 
 
 # ---- kills at random moments ----------------------------------------------------------------
@@ -408,8 +415,15 @@ def test_two_thread_resume_of_a_one_thread_checkpoint(dem, tmp_path):
 def test_wall_time_checkpoints_resume_to_the_same_bits(dem, tmp_path):
     """checkpoint.every_seconds: checkpoints at steps that depend on the wall clock, the same
     bits after a kill late in the compression (past the peak stress)."""
-    ref = Reference(dem, tmp_path, BONDED + "checkpoint:\n  every_seconds: 0.03\n", None)
-    resumed_in(ref, "timed", "compress", ref.total_steps - 8000)
+    every = 0.01
+    ref = Reference(dem, tmp_path, BONDED + f"checkpoint:\n  every_seconds: {every}\n", None)
+    # The kill window: the last 8,000 steps, or more on a CPU fast enough to run them in under
+    # ten checkpoint intervals (the run's mean rate; no further back than the compression's
+    # first quarter), so that checkpoints fall into it whatever the machine.
+    compress_steps = ref.stage_steps[ref.stages.index("compress")]
+    window = max(8000, int(10 * every * ref.total_steps / ref.wall))
+    window = min(window, (3 * compress_steps) // 4)
+    resumed_in(ref, "timed", "compress", ref.total_steps - window)
 
 
 # ---- kills during checkpoint writes -----------------------------------------------------------
