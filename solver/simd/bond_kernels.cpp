@@ -37,11 +37,14 @@ HWY_INLINE void store3(const V3& v, double* const c[3], std::size_t k) {
 /// v turned by the half angle (c = cos, sn = sin) about nm: c v + sn nm x v.
 HWY_INLINE V3 spin(V c, V sn, const V3& nm, const V3& v) { return c * v + sn * cross(nm, v); }
 
-/// The update of one batch of bonds k..k+kN-1, the intact ones (live) written, the others
-/// written zero (they are zero already); false, and nothing written, where a half turn needs
-/// std::cos and std::sin.
+/// The update and failure check of one batch of bonds k..k+kN-1: the intact ones (live)
+/// written, the others written zero (they are zero already); a bond over its strength in tension
+/// (sigma) or shear (tau) breaks, its mode the larger one, its loads and action zeroed (`broke`
+/// set). The stresses come from the loads in registers, the operations of the scalar check on
+/// the values it reads back. False, and nothing written, where a half turn needs std::cos and
+/// std::sin.
 HWY_INLINE bool update_batch(const BondArrays& b, const double* xp, const double* vp, const double* wp,
-                             std::size_t k, M live, bool all_live, V dts, V half_dt) {
+                             std::size_t k, M live, bool all_live, V dts, V half_dt, V sb, bool& broke) {
   const Index* ia = b.a + k;
   const Index* ib = b.b + k;
   const V3 xi = load_idx3(xp, ia), xj = load_idx3(xp, ib);
@@ -86,6 +89,10 @@ HWY_INLINE bool update_batch(const BondArrays& b, const double* xp, const double
   mb = all_turn ? spin(c, sn, nm, mb) : select(turn, spin(c, sn, nm, mb), mb);
   fs = rotate_into_plane(fs, n);
   mb = rotate_into_plane(mb, n);
+  // the failure check
+  const V sigma = hn::Neg(fn) / area + hn::Sqrt(squared_norm(mb)) * r / inertia;
+  const V shear = hn::Sqrt(squared_norm(fs)) / area + hn::Abs(mt) * r / polar;
+  const M brk = hn::And(live, hn::Or(hn::Ge(sigma, sb), hn::Ge(shear, sb)));
   const V3 lever = (splat(0.5) * len) * cross(n, fs);
   const V3 m = mt * n + mb;
   const V3 f = fs - fn * n, ma = m + lever, mbe = lever - m;
@@ -106,19 +113,8 @@ HWY_INLINE bool update_batch(const BondArrays& b, const double* xp, const double
     store_rows(select(live, ma, zero3()), b.ma + 3 * k);
     store_rows(select(live, mbe, zero3()), b.mb_end + 3 * k);
   }
-  return true;
-}
-
-/// The failure check of the batch k..k+kN-1 just updated: a bond over its strength in tension
-/// (sigma) or shear (tau) breaks, its mode the larger one, its loads and action zeroed.
-HWY_INLINE bool check_batch(const BondArrays& b, std::size_t k, M live, V sb) {
-  const V r = hn::LoadU(D(), b.r + k), r2 = r * r;
-  const V area = splat(kPi) * r2, inertia = splat(0.25 * kPi) * r2 * r2, polar = splat(2) * inertia;
-  const V fn = hn::LoadU(D(), b.fn + k), mt = hn::LoadU(D(), b.mt + k);
-  const V sigma = hn::Neg(fn) / area + hn::Sqrt(squared_norm(load3(b.mb, k))) * r / inertia;
-  const V shear = hn::Sqrt(squared_norm(load3(b.fs, k))) / area + hn::Abs(mt) * r / polar;
-  const M brk = hn::And(live, hn::Or(hn::Ge(sigma, sb), hn::Ge(shear, sb)));
-  if (hn::AllFalse(D(), brk)) return false;
+  if (HWY_LIKELY(hn::AllFalse(D(), brk))) return true;
+  broke = true;
   HWY_ALIGN double sg[kN], ta[kN];
   hn::Store(sigma, D(), sg);
   hn::Store(shear, D(), ta);
@@ -160,9 +156,8 @@ std::size_t BondUpdate(const BondArrays& b, const double* xp, const double* vp, 
     const std::uint8_t live_bits = intact_bits(b.state + k);
     if (live_bits == 0) continue;  // every bond of the batch broken: nothing acts, nothing changes
     const M live = hn::LoadMaskBits(D(), &live_bits);
-    if (update_batch(b, xp, vp, wp, k, live, live_bits == kAll, dts, half_dt)) {
-      broke |= check_batch(b, k, live, sb);
-    } else {  // std::cos and std::sin: the caller's scalar update
+    // a batch the kernel leaves alone (std::cos and std::sin): the caller's scalar update
+    if (!update_batch(b, xp, vp, wp, k, live, live_bits == kAll, dts, half_dt, sb, broke)) {
       for (std::size_t l = 0; l < kN; ++l)
         if ((live_bits >> l) & 1u) deferred[n_deferred++] = Index(k + l);
     }
