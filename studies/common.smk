@@ -292,6 +292,12 @@ def at_scale(profile):
     return profile == AT_SCALE_PROFILE and profile != fidelity_profile(PROFILE)
 
 
+def reported_scatter_profile(profile):
+    """The profile whose accuracy-cost table gives `profile`'s seed scatter: the profile itself
+    where the study at scale runs on it (its own compacts, several seeds), else the study's."""
+    return profile if at_scale(profile) else fidelity_profile(profile)
+
+
 def study_controls(profile):
     """The controls the study runs on `profile`: the at-scale ones on the at-scale profile."""
     return AT_SCALE_CONTROLS if at_scale(profile) else FIDELITY_CONTROLS

@@ -3,8 +3,8 @@
 
 
 # Every published value and claim of He et al. (2015) against the runs (studies/published.py
-# holds the published values). The seed scatter is the accuracy-cost study's (fidelity.csv of
-# its profile): the cases and sweeps run one seed each.
+# holds the published values). The seed scatter is an accuracy-cost table's (fidelity.csv of
+# reported_scatter_profile): the cases and sweeps run one seed each.
 rule reported_table:
     input:
         compaction=f"{RESULTS}/{{profile}}/tables/compaction.csv",
@@ -12,11 +12,11 @@ rule reported_table:
         sweeps=lambda wc: [table_file(wc.profile, f"sweep_{s}.csv") for s in SWEEPS_IN_ALL],
         stages=f"{RESULTS}/{{profile}}/figures/fig03_compaction.csv",
         failure=f"{RESULTS}/{{profile}}/figures/fig08_broken_bonds.csv",
-        scatter=lambda wc: table_file(fidelity_profile(wc.profile), "fidelity.csv"),
+        scatter=lambda wc: table_file(reported_scatter_profile(wc.profile), "fidelity.csv"),
     output:
         csv=f"{RESULTS}/{{profile}}/tables/reported.csv",
     params:
-        scatter_profile=lambda wc: fidelity_profile(wc.profile),
+        scatter_profile=lambda wc: reported_scatter_profile(wc.profile),
     log:
         f"{RESULTS}/{{profile}}/tables/reported.log",
     conda:
