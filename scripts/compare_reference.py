@@ -20,11 +20,14 @@ quantity (table and column) one line, the worst of its rows:
 
 Exits 0 when nothing is different, 1 when something is (or a table, row or column is missing),
 2 on bad input (no such directory, an unreadable table). Paths in a table (started_from_state) are
-compared relative to their result directory. The scatter table defaults to docs/figures/fidelity.csv
-(the accuracy-cost study as committed, measured on the smoke profile); --scatter none: none, every
-quantity must then be equal.
+compared relative to their result directory. The scatter table defaults to the reference profile's own
+(its provenance.json names the profile): docs/figures/fidelity_at_scale.csv for `paper` (the study
+at the paper's scale, two seeds), docs/figures/fidelity.csv for the others (the accuracy-cost
+study as committed, measured on the smoke profile); --scatter none: none, every quantity must then
+be equal.
 """
 import argparse
+import json
 import math
 import sys
 from pathlib import Path
@@ -33,6 +36,9 @@ import pandas as pd
 
 REPO = Path(__file__).resolve().parents[1]
 DEFAULT_SCATTER = REPO / "docs" / "figures" / "fidelity.csv"
+# A profile whose own seed scatter was measured apart: the study at the paper's scale (two seeds
+# of the paper profile's case 1) for the paper profile.
+PROFILE_SCATTER = {"paper": REPO / "docs" / "figures" / "fidelity_at_scale.csv"}
 KEY_COLUMNS = ("sweep", "key", "value", "case")  # those a table has identify its rows
 PATH_COLUMNS = ("started_from_state",)
 # A column measured with the seed scatter of an output of the accuracy-cost study (fidelity.csv).
@@ -214,14 +220,28 @@ def compare(result, reference, scatter_path=DEFAULT_SCATTER, out=sys.stdout):
     return failures
 
 
+def reference_profile(reference):
+    """The profile a reference directory was written for (its provenance.json), or None."""
+    ref = Path(reference)
+    for d in (ref, ref.parent):
+        try:
+            return json.loads((d / "provenance.json").read_text()).get("profile")
+        except (OSError, ValueError, AttributeError):
+            continue
+    return None
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("result", help="results/<profile> (or its tables/)")
     p.add_argument("reference", help="docs/reference/<profile> (or its tables/)")
-    p.add_argument("--scatter", default=str(DEFAULT_SCATTER),
-                   help="fidelity.csv with the seed scatter; 'none' for none "
-                        "(default: %(default)s)")
+    p.add_argument("--scatter",
+                   help="fidelity.csv with the seed scatter; 'none' for none (default: the "
+                        f"reference profile's own, {', '.join(f'{k}: {v.relative_to(REPO)}' for k, v in PROFILE_SCATTER.items())}; "
+                        f"else {DEFAULT_SCATTER.relative_to(REPO)})")
     a = p.parse_args(argv)
+    if a.scatter is None:
+        a.scatter = str(PROFILE_SCATTER.get(reference_profile(a.reference), DEFAULT_SCATTER))
     scatter = None if a.scatter.lower() == "none" else a.scatter
     try:
         failures = compare(a.result, a.reference, scatter)

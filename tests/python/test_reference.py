@@ -84,6 +84,25 @@ def test_a_value_within_the_scatter_passes(copy):
         "sweep_lambda.csv strength_pa: different")
 
 
+def test_the_paper_reference_is_judged_with_its_own_seed_scatter(tmp_path):
+    """The paper profile's reference: checked with the two-seed scatter of the study at the
+    paper's scale (its provenance names the profile), not the 300-particle study's; a 5 %
+    strength change is beyond twice the paper's (1.7 %), within twice the smoke one (14 %)."""
+    paper = REPO / "docs" / "reference" / "paper"
+    dst = tmp_path / "paper"
+    shutil.copytree(paper / "tables", dst / "tables")
+    rc, out, _ = compare(dst, paper)
+    assert rc == 0, out
+    assert "fidelity_at_scale.csv (2 seeds)" in out
+    edit(dst, "sweep_lambda.csv", "strength_pa", 0, lambda v: repr(1.05 * float(v)))
+    rc, out, _ = compare(dst, paper)
+    assert rc == 1, out
+    assert line_of(out, "sweep_lambda.csv", "strength_pa").startswith(
+        "sweep_lambda.csv strength_pa: different")
+    rc, out, _ = compare(dst, paper, "--scatter", str(REPO / "docs" / "figures" / "fidelity.csv"))
+    assert rc == 0, out
+
+
 def test_a_quantity_without_a_known_scatter_must_be_equal(copy):
     edit(copy, "compaction.csv", "packing_after_unloading", 0, lambda v: repr(float(v) * 1.0001))
     rc, out, _ = compare(copy)
