@@ -103,9 +103,10 @@ int main(int argc, char** argv) {
         const dem::StageSpec& st = stage->spec();
         s = stage->mass_scaling(s);
         const auto cs = sim.critical(s);
+        const dem::Real fraction = st.dt_fraction > 0 ? st.dt_fraction : scene.dt_fraction;
         fmt::print("{:<10} mass_scaling {:<8g} dt {:.4g} s = {:g} x dt_crit {:.4g} s ({}; Rayleigh "
                    "{:.4g} s, contact {:.4g} s){}\n",
-                   st.name, s, scene.dt_fraction * cs.dt_crit, scene.dt_fraction, cs.dt_crit,
+                   st.name, s, fraction * cs.dt_crit, fraction, cs.dt_crit,
                    cs.limiting, cs.rayleigh, cs.contact,
                    bonded ? "; the bonds' own modes may lower it once they exist" : "");
         bonded = bonded || stage->makes_bonds();

@@ -239,6 +239,7 @@ Scene parse_scene(const std::string& text, const std::string& source) {
         s.mass_scaling = body.has("mass_scaling") ? body.number("mass_scaling")
                                                   : (s.type == "compact" ? 1.0 : prev);
         s.max_steps = body.integer("max_steps");
+        if (body.has("time_step_fraction")) s.dt_fraction = body.number("time_step_fraction");
         if (s.type == "compact") {
           if (body.has("target_packing")) s.target_packing = body.number("target_packing");
           if (body.has("target_pressure")) s.target_pressure = body.number("target_pressure");

@@ -27,7 +27,7 @@ struct StageSpec {
   // compress (also velocity, mass_scaling, max_steps)
   Real final_strain = 0.08;
   std::vector<Real> snapshot_strains;
-  Real dt_fraction = 0;  // compress: its own time-step fraction; 0 = the scene's
+  Real dt_fraction = 0;  // compact, unload, compress: its own time-step fraction; 0 = the scene's
   // brazilian (also velocity, final_strain, mass_scaling, snapshot_strains, max_steps, dt_fraction)
   Real post_peak_fraction = 0.5;
 };

@@ -205,6 +205,10 @@ std::vector<KeySpec> build() {
                         (std::string(st) == "stage.compact" ? "1." : "that of the previous stage.")));
     v.back().optional = true;
     v.push_back(integer(st, "max_steps", "0", 0, 1e12, "Safety limit on steps; 0 = none."));
+    v.push_back(optional(num(st, "time_step_fraction", "-", "", 0, 1, true, false,
+                             "This stage's fraction of the critical step; default: "
+                             "time_step.fraction (a study of the compaction's step can then "
+                             "continue one saved fill).")));
   }
   v.push_back(optional(num("stage.compact", "target_packing", "-", "", 0, 1, true, true,
                            "Stop when the mean packing fraction reaches this value.")));

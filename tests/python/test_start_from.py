@@ -156,3 +156,39 @@ def test_the_compression_may_take_its_own_time_step(made, dem, tmp_path):
     proc = run_dem(dem, "run", bad, "-o", tmp_path / "bad.h5", "--quiet")
     assert proc.returncode != 0 and "time_step_fraction" in proc.stderr
     assert not (tmp_path / "bad.h5").exists()
+
+
+def test_the_compaction_may_take_its_own_time_step(dem, tmp_path):
+    """compact.time_step_fraction and unload.time_step_fraction: the compaction's own step,
+    continuing a saved fill (a study of the compaction's step refills nothing); the stages
+    record it, the relaxation keeps the scene's, and the continued run has the bits of the one
+    that fills itself."""
+    fill = PREFIX[: PREFIX.index("  - type: compact\n")]
+    own = PREFIX.replace("  - type: compact\n", "  - type: compact\n    time_step_fraction: 0.1\n")
+    own = own.replace("  - type: unload\n", "  - type: unload\n    time_step_fraction: 0.1\n")
+    state = tmp_path / "fill_state.h5"
+    p = run_dem(dem, "run", write_scene(tmp_path, fill, "fill.yaml"), "-o", tmp_path / "fill.h5",
+                "--save-state", state, "--quiet")
+    assert p.returncode == 0, p.stderr
+    scene = write_scene(tmp_path, own, "own.yaml")
+    cont = run_dem(dem, "run", scene, "-o", tmp_path / "cont.h5", "--start-from", state, "--quiet")
+    assert cont.returncode == 0, cont.stderr
+    direct = run_dem(dem, "run", scene, "-o", tmp_path / "direct.h5", "--quiet")
+    assert direct.returncode == 0, direct.stderr
+    with h5py.File(tmp_path / "cont.h5") as f:
+        assert f.attrs["stages_inherited"] == 1
+        fill_fraction = float(f["timeseries/fill"].attrs["dt_fraction"])
+        assert fill_fraction != 0.1
+        for stage in ("compact", "unload"):
+            a = f[f"timeseries/{stage}"].attrs
+            assert float(a["dt_fraction"]) == 0.1, stage
+            assert float(a["dt"]) == pytest.approx(0.1 * float(a["dt_crit"]), rel=1e-12)
+        assert float(f["timeseries/relax"].attrs["dt_fraction"]) == fill_fraction
+    _, c, _ = contents(tmp_path / "cont.h5")
+    _, d, _ = contents(tmp_path / "direct.h5")
+    assert [n for n in d if d[n] != c.get(n)] == []
+    bad = write_scene(tmp_path, PREFIX.replace(
+        "  - type: unload\n", "  - type: unload\n    time_step_fraction: 0\n"), "bad.yaml")
+    proc = run_dem(dem, "run", bad, "-o", tmp_path / "bad.h5", "--quiet")
+    assert proc.returncode != 0 and "time_step_fraction" in proc.stderr
+    assert not (tmp_path / "bad.h5").exists()
