@@ -60,9 +60,10 @@ fidelity:
     time_step:
       label: "time step / critical step"
       # the relaxation is a number of steps: scaled by 1/factor, it lasts the same time
-      keys: [[time_step, fraction], [stages, relax, steps], [stages, compress, time_step_fraction]]
-      powers: [1, -1, 1]
-      integer: [false, true, false]
+      keys: [[time_step, fraction], [stages, relax, steps], [stages, compress, time_step_fraction],
+             [stages, compact, time_step_fraction], [stages, unload, time_step_fraction]]
+      powers: [1, -1, 1, 1, 1]
+      integer: [false, true, false, false, false]
       factors: [0.25, 0.5, 1.0, 2.0, 4.0]
       reference: 0.25
       limit_variable: dt_fraction        # each output's limit as it goes to 0 (fidelity.csv)
@@ -73,6 +74,13 @@ fidelity:
       factors: [0.25, 0.5, 1.0, 2.0]
       reference: 0.25
       limit_variable: compress_dt_fraction
+    compact_time_step:
+      label: "time step of the die compaction and unloading / critical step"
+      # the compaction and unloading alone: every setting continues its seed's saved fill
+      keys: [[stages, compact, time_step_fraction], [stages, unload, time_step_fraction]]
+      factors: [0.5, 1.0, 2.0]
+      reference: 0.5
+      limit_variable: dt_fraction
     mass_scaling:
       label: "mass scaling of the die compaction"
       keys: [[stages, compact, mass_scaling]]   # unloading keeps it
@@ -125,6 +133,10 @@ fidelity:
     controls:
       compress_time_step: {factors: [0.5, 1.0, 2.0], reference: 0.5}
       punch_speed: {factors: [0.5, 1.0, 2.0], reference: 0.5}
+      compact_time_step: {factors: [0.5, 1.0, 2.0], reference: 0.5}
+      # 100 g against the profile's 10 g, seed 1 (a fill of its own: the compaction curve from
+      # stage A on and the strength must stay within 5 %)
+      fill_gravity: {factors: [1.0, 10.0], reference: 1.0, one_seed: [10.0]}
 
 # Ablation of the time step (Fig. 14, tables ablation*.csv): case `fidelity.case` of
 # `fidelity.profile` at each factor of the fidelity control `control`, once per variant: one
@@ -208,8 +220,10 @@ stages:
     velocity: 5.0e-5
     mass_scaling: 1.0e+10
     snapshot_packings: [0.525, 0.648]   # stages A and B of Fig. 3-5
+    time_step_fraction: 0.2             # as time_step.fraction; its own key for the study
   unload:
     velocity: 5.0e-5
+    time_step_fraction: 0.2
   relax:
     # die removed; real inertia; local damping settles the free compact before bonding
     # (undamped, its vibration left 396 of the 703 touching pairs of the smoke compact).

@@ -168,13 +168,17 @@ def test_study_at_scale_expands_on_its_profile(tmp_path):
     runs = [l.split("output: ")[1].split(",")[0] for l in dry.stdout.splitlines()
             if "output: " in l and "/fidelity/" in l and l.strip().split(",")[0].endswith("run.h5")]
     seeds = len(at["seeds"])
-    expected = seeds - 1 + sum(seeds for c in at["controls"].values()
-                               for f in c["factors"] if float(f) != 1.0)
+    expected = seeds - 1 + sum(
+        1 if float(f) in [float(x) for x in c.get("one_seed", [])] else seeds
+        for c in at["controls"].values() for f in c["factors"] if float(f) != 1.0)
     assert len(runs) == expected, runs
     assert all(f"/{at['profile']}/fidelity/" in r for r in runs)
-    # a compression control recompacts nothing: one fill and one compaction per seed
+    # no control saves a compaction of its own: one fill and one compaction per seed (the
+    # compaction's own step continues the fill, the fill's gravity runs every stage itself)
     states = [l for l in dry.stdout.splitlines() if l.startswith("rule compacted_state:")]
     assert len(states) == seeds
+    fills = [l for l in dry.stdout.splitlines() if l.startswith("rule fill_state:")]
+    assert len(fills) == seeds
 
 
 def test_study_at_scale_refuses_an_unknown_control(tmp_path):
