@@ -46,6 +46,7 @@ CURVE_CONTROLS = ("fill_gravity",)
 TITLES = {
     "time_step": "time step / critical step",
     "compress_time_step": "time step of the compression",
+    "compact_time_step": "time step of the compaction",
     "mass_scaling": "mass scaling (compaction)",
     "punch_speed": "punch speed (compression)",
     "particle_count": "particle count (die size)",

@@ -10,9 +10,9 @@ Writes into OUTDIR:
   table_fill.tex       the fill's controls (gravity, generated packing): Bond number, loose
                        packing, cost, the errors of the compaction curve at stages A and B, of
                        p_c and of the strength (the outputs they are judged on)
-  table_at_scale.tex   the study at scale (fidelity.at_scale, the compression's controls on the
-                       paper's profile itself), as table_accuracy without p_c (a setting of the
-                       compression leaves it alone); "--" where the profile's paper has none
+  table_at_scale.tex   the study at scale (fidelity.at_scale: controls of the compaction, the
+                       compression and the fill on the paper's profile itself), as
+                       table_accuracy; "--" where the profile's paper has none
   fidelity_numbers.tex macros: per control the cheapest setting within 5 % and its saving in
                        wall time against the reference; the seed scatter of the profile's own
                        runs; the stability map's counts (tables/stability_map.csv)
@@ -44,6 +44,7 @@ OUTPUTS = (
 LABELS = {
     "time_step": "time step / critical step",
     "compress_time_step": "time step of the compression / critical step",
+    "compact_time_step": "time step of the compaction / critical step",
     "mass_scaling": "mass scaling $s$ (die compaction)",
     "punch_speed": "punch speed, compression [m/s]",
     "particle_count": "particles $N$ ($D \\propto N^{1/3}$)",
@@ -60,8 +61,6 @@ FILL_OUTPUTS = (
 )
 GENERATED = ("table_accuracy.tex", "fidelity_numbers.tex", "table_profiles.tex", "table_fill.tex",
              "table_at_scale.tex")
-# What the compression's controls can move (the study at scale): not p_c
-COMPRESS_OUTPUTS = OUTPUTS[1:]
 
 
 def table_profiles(profiles):
@@ -116,13 +115,18 @@ def within_mark(r):
 
 
 def table_accuracy(errors, outputs=OUTPUTS):
+    """One row per control and setting; an output no setting of the control moves (a control
+    of the compression leaves p_c alone: every error exactly 0) reads "=" beside its reference."""
     rows = []
     for control, g in errors.groupby("control", sort=False):
+        unmoved = {x for x, _ in outputs if (g[f"{x}_error"].astype(float) == 0).all()}
         for _, r in g.sort_values("factor").iterrows():
             mark = within_mark(r)
+            ref = float(r["factor"]) == float(r["reference"])
             cells = [LABELS.get(control, tex_escape(control)), setting_cell(control, r),
                      f"{int(r['n_seeds'])}", fmt(r["cost_s"], 3)]
-            cells += [pct_cell(float(r[f"{x}_error"]), float(r[f"{x}_error_se"])) for x, _ in outputs]
+            cells += ["=" if x in unmoved and not ref else
+                      pct_cell(float(r[f"{x}_error"]), float(r[f"{x}_error_se"])) for x, _ in outputs]
             rows.append(cells + [mark])
     head = ["control", "setting", "seeds", "wall [s]"] + [f"{lab} [\\%]" for _, lab in outputs]
     head += ["$\\le$5\\,\\%"]
@@ -149,13 +153,13 @@ def at_scale_numbers(m, errors, profile):
     m.add("AtScaleProfile", tex_escape(str(profile or "--")), "the profile of the study at scale")
     if errors is None:
         return
-    study_head(m, errors, "AtScale", "AtScale", COMPRESS_OUTPUTS)
+    study_head(m, errors, "AtScale", "AtScale", OUTPUTS)
     for control, g in errors.groupby("control", sort=False):
         name = "AtScale" + camel(control)
         ref = g[g["factor"] == g["reference"]].iloc[0]
         own = g[g["factor"] == 1.0].iloc[0]
         m.add(f"{name}ReferenceSetting", setting_cell(control, ref))
-        worst = max(abs(float(own[f"{x}_error"])) for x, _ in COMPRESS_OUTPUTS)
+        worst = max(abs(float(own[f"{x}_error"])) for x, _ in OUTPUTS)
         m.add(f"{name}OwnMaxErrorPct", f"{100 * worst:.1f}",
               "largest |error| of the profile's own setting against the reference")
         best = g[g["cheapest_within_5pct"]]
@@ -246,8 +250,7 @@ def build(outdir, errors_csv, stability_csv=None, case="1", profile="smoke", pro
         "table_profiles.tex": (table_profiles(pd.read_csv(profiles_csv)) if profiles_csv
                                else "--\n"),
         "table_fill.tex": table_fill(errors),
-        "table_at_scale.tex": (table_accuracy(at_scale, COMPRESS_OUTPUTS) if at_scale is not None
-                               else "--\n"),
+        "table_at_scale.tex": (table_accuracy(at_scale) if at_scale is not None else "--\n"),
     }
     write_files(outdir, files)
     return m

@@ -320,3 +320,26 @@ def test_curve_pressures_interpolate_at_the_snapshot_packings():
              "particles": {"diameter_min": 25e-6, "diameter_max": 75e-6, "density": 5170.0}}
     assert sf.bond_number(scene, 9.81) == pytest.approx(6 * 0.073 / (5170 * 50e-6**2 * 9.81))
     assert sf.bond_number(scene, 9.81) == pytest.approx(3454, rel=1e-3)
+
+
+def test_paper_table_marks_an_output_a_control_leaves_alone():
+    """table_accuracy: p_c of a control of the compression (every error exactly 0) reads "=",
+    not "ref." or +0.0, while a control of the compaction shows its p_c error; the reference
+    rows read "ref."."""
+    sys.path.insert(0, str(REPO / "paper"))
+    import make_fidelity_tables as mft
+    rows = []
+    for control, errs in (("compress_time_step", (0.0, 0.0)), ("compact_time_step", (0.0, 0.0085))):
+        for f, e in zip((0.5, 1.0), errs):
+            r = {"control": control, "factor": f, "reference": 0.5, "n_seeds": 2, "setting": 0.1 * f,
+                 "cost_s": 100.0 * f, "within_5pct": True, "cheapest_within_5pct": f == 1.0}
+            for x, _ in mft.OUTPUTS:
+                r[f"{x}_error"] = (e if x == "consolidation_pressure_pa" else 0.01 * (f != 0.5))
+                r[f"{x}_error_se"] = 0.002
+            rows.append(r)
+    lines = [l for l in mft.table_accuracy(pd.DataFrame(rows)).splitlines() if "&" in l][1:]
+    cells = [[c.strip() for c in l.rstrip("\\ ").split("&")] for l in lines]
+    compress_own, compact_own = cells[1], cells[3]
+    assert cells[0][4] == "ref." and cells[2][4] == "ref."
+    assert compress_own[4] == "=" and compress_own[5].startswith("+1.0")
+    assert compact_own[4].startswith("+0.8") or compact_own[4].startswith("+0.9"), compact_own
