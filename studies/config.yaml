@@ -137,6 +137,9 @@ fidelity:
       # 100 g against the profile's 10 g, seed 1 (a fill of its own: the compaction curve from
       # stage A on and the strength must stay within 5 %)
       fill_gravity: {factors: [1.0, 10.0], reference: 1.0, one_seed: [10.0]}
+      # the compaction twice as fast in v sqrt(s) (inertial number 2.3e-4 -> ~4.6e-4): how far
+      # the profile's own compaction speed is from quasi-static, from the slope
+      mass_scaling: {factors: [1.0, 4.0], reference: 1.0}
 
 # Ablation of the time step (Fig. 14, tables ablation*.csv): case `fidelity.case` of
 # `fidelity.profile` at each factor of the fidelity control `control`, once per variant: one
