@@ -60,10 +60,9 @@ fidelity:
     time_step:
       label: "time step / critical step"
       # the relaxation is a number of steps: scaled by 1/factor, it lasts the same time
-      keys: [[time_step, fraction], [stages, relax, steps], [stages, compress, time_step_fraction],
-             [stages, compact, time_step_fraction], [stages, unload, time_step_fraction]]
-      powers: [1, -1, 1, 1, 1]
-      integer: [false, true, false, false, false]
+      keys: [[time_step, fraction], [stages, relax, steps], [stages, compress, time_step_fraction]]
+      powers: [1, -1, 1]
+      integer: [false, true, false]
       factors: [0.25, 0.5, 1.0, 2.0, 4.0]
       reference: 0.25
       limit_variable: dt_fraction        # each output's limit as it goes to 0 (fidelity.csv)
@@ -76,7 +75,8 @@ fidelity:
       limit_variable: compress_dt_fraction
     compact_time_step:
       label: "time step of the die compaction and unloading / critical step"
-      # the compaction and unloading alone: every setting continues its seed's saved fill
+      # the compaction and unloading alone: every setting continues its seed's saved fill (a
+      # stage without its own fraction has time_step.fraction, and is scaled from that)
       keys: [[stages, compact, time_step_fraction], [stages, unload, time_step_fraction]]
       factors: [0.5, 1.0, 2.0]
       reference: 0.5
@@ -223,10 +223,8 @@ stages:
     velocity: 5.0e-5
     mass_scaling: 1.0e+10
     snapshot_packings: [0.525, 0.648]   # stages A and B of Fig. 3-5
-    time_step_fraction: 0.2             # as time_step.fraction; its own key for the study
   unload:
     velocity: 5.0e-5
-    time_step_fraction: 0.2
   relax:
     # die removed; real inertia; local damping settles the free compact before bonding
     # (undamped, its vibration left 396 of the 703 touching pairs of the smoke compact).

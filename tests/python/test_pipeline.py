@@ -307,6 +307,34 @@ def test_a_fill_scene_is_the_same_for_every_case():
         make_scene.build_scene(base, profile, config["cases"][1], prefix="bake")
 
 
+def test_a_stage_time_step_is_scaled_from_the_scenes_own():
+    """A control that scales a stage's time_step_fraction where the stage leaves it out (the
+    solver then takes time_step.fraction) scales the scene's fraction into that stage alone;
+    time_step.fraction itself still sets every other stage; any other missing key is refused."""
+    sys.path.insert(0, str(REPO / "studies"))
+    import make_scene
+
+    config = yaml.safe_load((REPO / "studies" / "config.yaml").read_text())
+    base = {"scene": config["scene"], "stages": config["stages"]}
+    control = config["fidelity"]["controls"]["compact_time_step"]
+    scales = [{"path": k, "factor": 2.0} for k in control["keys"]]
+    scene = make_scene.build_scene(base, config["profiles"]["paper"], config["cases"][1],
+                                   scales=scales)
+    own = {st["type"]: st.get("time_step_fraction") for st in scene["stages"]}
+    fraction = config["scene"]["time_step"]["fraction"]
+    assert own["compact"] == own["unload"] == pytest.approx(2 * fraction)
+    assert scene["time_step"]["fraction"] == fraction
+    assert own["fill"] is None and own["relax"] is None
+    assert own["compress"] == config["stages"]["compress"]["time_step_fraction"]
+    # the profile's own scene leaves the compaction's fraction to time_step.fraction
+    plain = make_scene.build_scene(base, config["profiles"]["paper"], config["cases"][1])
+    assert all("time_step_fraction" not in st for st in plain["stages"]
+               if st["type"] in ("compact", "unload"))
+    with pytest.raises(ValueError, match="cannot be scaled"):
+        make_scene.build_scene(base, config["profiles"]["paper"], config["cases"][1],
+                               scales=[{"path": ["stages", "compact", "damping"], "factor": 2.0}])
+
+
 def test_a_sweep_table_reads_stage_keys():
     """A sweep's table reads each point's value from its run's scene, a stage key
     (stages.<type>.<key>) from the stage of that type."""
