@@ -82,7 +82,11 @@ def _scene_value(scene, path):
     if path[0] == "stages":
         for st in scene.get("stages", []):
             if st.get("type") == path[1]:
-                return float(st[path[2]])
+                if path[2] in st:
+                    return float(st[path[2]])
+                if path[2] == "time_step_fraction":  # a stage without its own: the scene's
+                    return float(scene.get("time_step", {}).get("fraction", float("nan")))
+                return float("nan")
         return float("nan")
     node = scene
     for k in path:

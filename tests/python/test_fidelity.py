@@ -343,3 +343,17 @@ def test_paper_table_marks_an_output_a_control_leaves_alone():
     assert cells[0][4] == "ref." and cells[2][4] == "ref."
     assert compress_own[4] == "=" and compress_own[5].startswith("+1.0")
     assert compact_own[4].startswith("+0.8") or compact_own[4].startswith("+0.9"), compact_own
+
+
+def test_a_stage_without_its_own_time_step_reads_the_scenes():
+    """The study's setting of a stage's time_step_fraction where the stage leaves it out (the
+    profile's own run of the compaction's step control) is the scene's time_step.fraction."""
+    sys.path.insert(0, str(REPO / "studies"))
+    import summarise_fidelity
+    scene = {"time_step": {"fraction": 0.2},
+             "stages": [{"type": "compact"}, {"type": "compress", "time_step_fraction": 0.1}]}
+    value = summarise_fidelity._scene_value
+    assert value(scene, ["stages", "compact", "time_step_fraction"]) == 0.2
+    assert value(scene, ["stages", "compress", "time_step_fraction"]) == 0.1
+    assert math.isnan(value(scene, ["stages", "compact", "velocity"]))
+    assert math.isnan(value(scene, ["stages", "hold", "steps"]))
