@@ -2,7 +2,8 @@
 
 Writes into OUTDIR:
   table_accuracy.tex   one row per control and setting of tables/fidelity.csv: the setting, the
-                       seeds, the mean wall time per run, the error of each headline output
+                       seeds, the mean cost per run (cost_s: a one-thread run's CPU time, else its wall
+                       time), the error of each headline output
                        against the control's reference (%, +- one standard error), and a mark
                        where every error is within 5 % (the cheapest such setting in bold)
   table_profiles.tex   every profile on the study's axes (tables/profiles.csv): settings, the
@@ -14,7 +15,7 @@ Writes into OUTDIR:
                        compression and the fill on the paper's profile itself), as
                        table_accuracy; "--" where the profile's paper has none
   fidelity_numbers.tex macros: per control the cheapest setting within 5 % and its saving in
-                       wall time against the reference; the seed scatter of the profile's own
+                       cost against the reference; the seed scatter of the profile's own
                        runs; the stability map's counts (tables/stability_map.csv)
 
 Snakemake script (rule paper_fidelity_tables), or:
@@ -128,7 +129,7 @@ def table_accuracy(errors, outputs=OUTPUTS):
             cells += ["=" if x in unmoved and not ref else
                       pct_cell(float(r[f"{x}_error"]), float(r[f"{x}_error_se"])) for x, _ in outputs]
             rows.append(cells + [mark])
-    head = ["control", "setting", "seeds", "wall [s]"] + [f"{lab} [\\%]" for _, lab in outputs]
+    head = ["control", "setting", "seeds", "cost [s]"] + [f"{lab} [\\%]" for _, lab in outputs]
     head += ["$\\le$5\\,\\%"]
     return tabular("llrr" + "r" * len(outputs) + "c", head, rows)
 
@@ -156,11 +157,13 @@ def at_scale_numbers(m, errors, profile):
     study_head(m, errors, "AtScale", "AtScale", OUTPUTS)
     for control, g in errors.groupby("control", sort=False):
         name = "AtScale" + camel(control)
-        ref = g[g["factor"] == g["reference"]].iloc[0]
-        own = g[g["factor"] == 1.0].iloc[0]
-        m.add(f"{name}ReferenceSetting", setting_cell(control, ref))
-        worst = max(abs(float(own[f"{x}_error"])) for x, _ in OUTPUTS)
-        m.add(f"{name}OwnMaxErrorPct", f"{100 * worst:.1f}",
+        ref = g[g["factor"] == g["reference"]]
+        own = g[g["factor"] == 1.0]
+        # a control whose reference has not run yet (a table assembled from part of the runs)
+        m.add(f"{name}ReferenceSetting", setting_cell(control, ref.iloc[0]) if len(ref) else "--")
+        errs = [abs(float(own[f"{x}_error"].iloc[0])) for x, _ in OUTPUTS] if len(own) else []
+        worst = max(errs) if errs and all(math.isfinite(e) for e in errs) else float("nan")
+        m.add(f"{name}OwnMaxErrorPct", f"{100 * worst:.1f}" if math.isfinite(worst) else "--",
               "largest |error| of the profile's own setting against the reference")
         best = g[g["cheapest_within_5pct"]]
         m.add(f"{name}CheapestSetting", setting_cell(control, best.iloc[0]) if len(best) else "--")
@@ -183,7 +186,7 @@ def table_fill(errors):
             cells += [pct_cell(float(r[f"{x}_error"]), float(r[f"{x}_error_se"]))
                       for x, _ in FILL_OUTPUTS]
             rows.append(cells + [mark])
-    head = ["control", "setting", "Bo", "seeds", "$\\phi_0$", "wall [s]"]
+    head = ["control", "setting", "Bo", "seeds", "$\\phi_0$", "cost [s]"]
     head += [f"{lab} [\\%]" for _, lab in FILL_OUTPUTS] + ["$\\le$5\\,\\%"]
     return tabular("llrrrr" + "r" * len(FILL_OUTPUTS) + "c", head, rows)
 
@@ -195,16 +198,17 @@ def numbers(errors, stability, case, profile):
     study_head(m, errors, "Fidelity", "", OUTPUTS)
     for control, g in errors.groupby("control", sort=False):
         name = camel(control)
-        ref = g[g["factor"] == g["reference"]].iloc[0]
-        m.add(f"{name}ReferenceSetting", setting_cell(control, ref))
-        m.add(f"{name}ReferenceWallS", fmt(ref["cost_s"], 3))
+        refs = g[g["factor"] == g["reference"]]
+        ref = refs.iloc[0] if len(refs) else None  # None: its reference has not run yet
+        m.add(f"{name}ReferenceSetting", setting_cell(control, ref) if ref is not None else "--")
+        m.add(f"{name}ReferenceWallS", fmt(ref["cost_s"], 3) if ref is not None else "--")
         best = g[g["cheapest_within_5pct"]]
-        if len(best):
+        if len(best) and ref is not None:
             b = best.iloc[0]
             m.add(f"{name}CheapestSetting", setting_cell(control, b))
             m.add(f"{name}CheapestWallS", fmt(b["cost_s"], 3))
             m.add(f"{name}CheapestSaving", fmt(ref["cost_s"] / b["cost_s"], 2),
-                  "reference wall time / cheapest wall time")
+                  "reference cost / cheapest cost")
         else:
             m.add(f"{name}CheapestSetting", "--")
             m.add(f"{name}CheapestWallS", "--")

@@ -103,9 +103,10 @@ def set_key(scene, path, value):
             node[list(path)[-1]] = value
 
 
-def _stage_step_default(scene, path):
+def stage_step_default(scene, path):
     """What a stage's time_step_fraction is when the stage leaves it out: the scene's
-    time_step.fraction, as the solver reads it (None for any other key, or without one)."""
+    time_step.fraction, as the solver reads it (None for any other key, or without one). The
+    scene's setting of a study (summarise_fidelity) reads it so too."""
     path = list(path)
     if len(path) == 3 and path[0] == "stages" and path[2] == "time_step_fraction":
         return (scene.get("time_step") or {}).get("fraction")
@@ -117,8 +118,8 @@ def scale_key(scene, path, factor, power=1, integer=False):
     relative to the profile's own setting."""
     for node in _parent(scene, path, create=False):
         key = list(path)[-1]
-        if key not in node and _stage_step_default(scene, path) is not None:
-            node[key] = _stage_step_default(scene, path)
+        if key not in node and stage_step_default(scene, path) is not None:
+            node[key] = stage_step_default(scene, path)
         if key not in node:
             raise ValueError(f"key path {list(path)}: {key!r} is not set in the scene, so it "
                              f"cannot be scaled; set it in the config's scene or profile")

@@ -61,6 +61,7 @@ sys.path.insert(0, str(_HERE.parent / "figures"))
 sys.path.insert(0, str(_HERE))
 
 import convergence  # noqa: E402
+import make_scene  # noqa: E402
 import summarise_compaction  # noqa: E402
 import summarise_strength  # noqa: E402
 from runs import Run  # noqa: E402
@@ -84,9 +85,8 @@ def _scene_value(scene, path):
             if st.get("type") == path[1]:
                 if path[2] in st:
                     return float(st[path[2]])
-                if path[2] == "time_step_fraction":  # a stage without its own: the scene's
-                    return float(scene.get("time_step", {}).get("fraction", float("nan")))
-                return float("nan")
+                default = make_scene.stage_step_default(scene, path)  # the scene's step
+                return float("nan") if default is None else float(default)
         return float("nan")
     node = scene
     for k in path:

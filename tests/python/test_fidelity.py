@@ -357,3 +357,35 @@ def test_a_stage_without_its_own_time_step_reads_the_scenes():
     assert value(scene, ["stages", "compress", "time_step_fraction"]) == 0.1
     assert math.isnan(value(scene, ["stages", "compact", "velocity"]))
     assert math.isnan(value(scene, ["stages", "hold", "steps"]))
+
+
+def test_paper_numbers_of_a_control_whose_reference_has_not_run():
+    """A table assembled from part of the runs (a control's reference setting not run yet): the
+    paper's macros for that control read "--", the other control's are still written, and the
+    errors of the summary are NaN rather than an exception."""
+    sys.path.insert(0, str(REPO / "paper"))
+    sys.path.insert(0, str(REPO / "studies"))
+    import make_fidelity_tables as mft
+    import summarise_fidelity as sf
+    rows = []
+    for control, factors in (("compress_time_step", (0.5, 1.0)), ("compact_time_step", (1.0, 2.0))):
+        for f in factors:
+            for seed in (1, 2):
+                r = {"control": control, "factor": f, "seed": seed, "reference": 0.5}
+                r.update({m: 1.0 + 0.01 * seed for m in sf.MEASURES})
+                r.update({x: 10.0 + f + 0.1 * seed for x in sf.ALL_OUTPUTS})
+                rows.append(r)
+    errors = sf.errors(pd.DataFrame(rows))
+    partial = errors[errors["control"] == "compact_time_step"]
+    assert partial["strength_pa_error"].isna().all()
+    assert (errors[errors["control"] == "compress_time_step"]["strength_pa_error"].notna()).all()
+    m = mft.Macros()
+    mft.at_scale_numbers(m, errors, "paper")
+    assert m.items["AtScaleCompactTimeStepReferenceSetting"][0] == "--"
+    assert m.items["AtScaleCompactTimeStepOwnMaxErrorPct"][0] == "--"
+    assert m.items["AtScaleCompressTimeStepReferenceSetting"][0] != "--"
+    assert float(m.items["AtScaleCompressTimeStepOwnMaxErrorPct"][0]) > 0
+    numbers = mft.numbers(errors, None, "1", "paper").items
+    assert numbers["CompactTimeStepReferenceSetting"][0] == "--"
+    assert numbers["CompactTimeStepCheapestSetting"][0] == "--"
+    assert numbers["CompressTimeStepReferenceSetting"][0] != "--"
