@@ -5,8 +5,11 @@ import os
 import sys
 
 sys.path.insert(0, os.path.join(workflow.basedir, "studies"))
-from make_scene import STAGE_ORDER, build_scene, first_stage_touched, get_key  # noqa: E402
+from make_scene import STAGE_ORDER, build_scene, first_stage_touched, get_key, resolve_profiles  # noqa: E402
 
+# A profile with `based_on: <profile>` is that profile with its own keys changed (null removes
+# one): resolved once here, so every rule sees whole profiles.
+config["profiles"] = resolve_profiles(config["profiles"])
 RESULTS = str(config.get("results", "results")).rstrip("/")
 PROFILE = str(config["profile"])
 # --config passes values as strings; YAML keys of `cases` are ints. Key everything by str.

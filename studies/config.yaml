@@ -255,6 +255,8 @@ stages:
 # ran it 40x slower than 1 thread (measured), so smoke runs single-threaded, two cases at a time.
 # Why only v sqrt(s) of the die compaction matters, and the inertial numbers each profile reaches:
 # docs/accuracy-cost.md ("Quasi-static die compaction").
+# A profile may name `based_on: <profile>` and give only the keys it changes (null removes one):
+# studies/overlays/rolling_at_scale.yaml.
 profiles:
   smoke:
     # Tests and CI: the whole pipeline (3 cases, figures, table) in about a minute on 2 cores.

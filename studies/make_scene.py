@@ -19,14 +19,45 @@ TESTS = ("compress", "brazilian")
 _NUMBER_LIKE = re.compile(r"^[-+]?(\d+\.?\d*|\.\d+)[eE][-+]?\d+$")
 
 
-def merge(base, override):
-    """Recursive dict overlay; lists and scalars of `override` replace those of `base`."""
+def merge(base, override, drop_null=True):
+    """Recursive dict overlay; lists and scalars of `override` replace those of `base`, and a
+    null (None) removes the key (with drop_null=False it is kept as null: a profile based on
+    another keeps it until the scene is built)."""
     out = copy.deepcopy(base)
     for key, value in (override or {}).items():
-        if isinstance(value, dict) and isinstance(out.get(key), dict):
-            out[key] = merge(out[key], value)
+        if value is None and drop_null:
+            out.pop(key, None)
+        elif isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = merge(out[key], value, drop_null)
         else:
             out[key] = copy.deepcopy(value)
+    return out
+
+
+def resolve_profiles(profiles):
+    """The profiles with every `based_on: <profile>` resolved: that profile's settings overlaid
+    with the profile's own, chains followed; a null stays null, so that building the scene
+    removes the key from it (build_scene). ValueError naming the profile where it names an
+    unknown profile or a chain loops."""
+    out = {}
+
+    def resolve(name, seen):
+        if name in out:
+            return out[name]
+        own = dict(profiles[name] or {})
+        parent = own.pop("based_on", None)
+        if parent is not None:
+            if parent not in profiles:
+                raise ValueError(f"profiles.{name}.based_on: {parent!r} is not a profile; "
+                                 f"profiles: {sorted(profiles)}")
+            if parent in seen:
+                raise ValueError(f"profiles.{name}.based_on: {parent!r} leads back to {name!r}")
+            own = merge(resolve(parent, seen | {name}), own, drop_null=False)
+        out[name] = own
+        return own
+
+    for name in profiles:
+        resolve(name, {name})
     return out
 
 
@@ -172,7 +203,7 @@ def write_scene(scene, path, header):
 
 
 def from_config(config, profile_name, case_id):
-    profiles = config["profiles"]
+    profiles = resolve_profiles(config["profiles"])
     cases = {str(k): v for k, v in config["cases"].items()}
     if profile_name not in profiles:
         raise ValueError(f"unknown profile {profile_name!r}; defined: {sorted(profiles)}")

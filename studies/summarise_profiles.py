@@ -51,7 +51,7 @@ else:
     _HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(_HERE))
 
-from make_scene import build_scene  # noqa: E402
+from make_scene import build_scene, resolve_profiles  # noqa: E402
 
 OUTPUTS = ("consolidation_pressure_pa", "strength_pa", "strain_at_peak", "broken_fraction_at_peak")
 TOLERANCE = 0.05
@@ -137,11 +137,12 @@ def table(config, errors, runs=None, compare_to="paper"):
     base = {"scene": config["scene"], "stages": config["stages"]}
     cases = {str(k): v for k, v in config["cases"].items()}
     case = cases[str(config["fidelity"]["case"])]
-    s0 = settings(build_scene(base, config["profiles"][study_profile], case))
+    profiles = resolve_profiles(config["profiles"])
+    s0 = settings(build_scene(base, profiles[study_profile], case))
     controls = (config.get("fidelity") or {}).get("controls") or {}
     judged = {c: tuple((controls.get(c) or {}).get("outputs") or OUTPUTS) for c in factors(s0, s0)}
     rows = []
-    for name, prof in config["profiles"].items():
+    for name, prof in profiles.items():
         s = settings(build_scene(base, prof, case))
         row = {"profile": name, **s}
         worst, worst_what = 0.0, ""

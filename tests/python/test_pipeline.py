@@ -370,3 +370,41 @@ def test_first_look_draws_the_papers_figures_without_the_studies(tmp_path):
     assert every.returncode == 0, every.stdout + every.stderr
     for rule in ("fidelity_run", "ablation_run", "stability_map", "fig12", "fig13", "fig14"):
         assert f"rule {rule}:" in every.stdout, rule
+
+
+def test_a_profile_based_on_another_changes_only_its_own_keys():
+    """`based_on`: the profile is the named one with its own keys changed; a null removes the key
+    from the built scene (the rolling-law overlay at the paper's scale turns rolling off and
+    drops its now meaningless keys); an unknown or looping base is refused by name."""
+    sys.path.insert(0, str(REPO / "studies"))
+    import make_scene
+
+    config = yaml.safe_load((REPO / "studies" / "config.yaml").read_text())
+    overlay = yaml.safe_load((REPO / "studies" / "overlays" / "rolling_at_scale.yaml").read_text())
+    profiles = make_scene.resolve_profiles({**config["profiles"], **overlay["profiles"]})
+    base = {"scene": config["scene"], "stages": config["stages"]}
+    paper = make_scene.build_scene(base, profiles["paper"], config["cases"][1])
+    off = make_scene.build_scene(base, profiles["paper_rolling_off"], config["cases"][1])
+    epsd = make_scene.build_scene(base, profiles["paper_rolling_epsd"], config["cases"][1])
+    assert paper["contact"]["rolling"] == "constant_torque"
+    assert off["contact"]["rolling"] == "off"
+    assert "rolling_friction" not in off["contact"] and "rolling_regularisation" not in off["contact"]
+    assert epsd["contact"]["rolling"] == "epsd" and "rolling_regularisation" not in epsd["contact"]
+    assert epsd["contact"]["rolling_friction"] == paper["contact"]["rolling_friction"]
+    for scene in (off, epsd):  # everything else is the paper profile's
+        assert {k: v for k, v in scene.items() if k != "contact"} == \
+            {k: v for k, v in paper.items() if k != "contact"}
+        assert {k: v for k, v in scene["contact"].items() if not k.startswith("rolling")} == \
+            {k: v for k, v in paper["contact"].items() if not k.startswith("rolling")}
+    assert "based_on" not in profiles["paper_rolling_off"]
+    assert profiles["paper"] == config["profiles"]["paper"]
+    with pytest.raises(ValueError, match="profiles.x.based_on: 'nope' is not a profile"):
+        make_scene.resolve_profiles({"x": {"based_on": "nope"}})
+    with pytest.raises(ValueError, match="leads back"):
+        make_scene.resolve_profiles({"x": {"based_on": "y"}, "y": {"based_on": "x"}})
+    # the pipeline takes the overlay: each variant fills its own die
+    dry = snakemake("-n", "-p", "--configfile", "studies/config.yaml",
+                    "studies/overlays/rolling_at_scale.yaml", "--",
+                    "results/paper_rolling_off/compacted/case1/seed1/run.h5", timeout=300)
+    assert dry.returncode == 0, dry.stdout + dry.stderr
+    assert "results/paper_rolling_off/fill/seed1/state.h5" in dry.stdout
