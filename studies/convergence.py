@@ -10,6 +10,9 @@ fit_limit(h, x): x (one value per run, several seeds per h) fitted as x = x0 + c
      is the smallest, 0.5, the runs do not converge over the settings at any order a
      consistent scheme shows: converging False, and limit and limit_se NaN (an intercept
      extrapolated that far means nothing).
+  3. With a trend but only two distinct settings every order fits them alike: the order is not
+     determined, so neither is the limit (order and limit NaN, converging False); a limit from
+     two settings needs an order assumed, and says so where it is quoted.
 Returns {limit, limit_se, order, trend (bool), converging (bool), slope, slope_se} (slope,
 slope_se: of step 1).
 """
@@ -49,6 +52,9 @@ def fit_limit(h, x):
         out["converging"] = True
         out["limit"] = float(x.mean())
         out["limit_se"] = float(x.std(ddof=1) / math.sqrt(len(x)))
+        return out
+    if len(np.unique(h)) < 3:  # two settings: any order passes through both means
+        out["trend"] = True
         return out
     best = None
     for p in ORDERS:

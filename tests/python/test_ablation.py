@@ -138,3 +138,7 @@ def test_fit_limit_finds_the_order_and_the_limit():
     assert f["converging"] and f2["converging"]
     # too little to fit
     assert math.isnan(convergence.fit_limit([0.1, 0.1], [1.0, 2.0])["limit"])
+    # a trend over two settings only: no order, so no limit (floating-point ties used to pick one)
+    two = convergence.fit_limit([0.5, 0.5, 1.0, 1.0], [33.99, 33.75, 34.29, 34.09])
+    assert two["trend"] and math.isnan(two["order"]) and math.isnan(two["limit"])
+    assert not two["converging"]
