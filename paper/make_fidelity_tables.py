@@ -162,9 +162,14 @@ def at_scale_numbers(m, errors, profile):
         # a control whose reference has not run yet (a table assembled from part of the runs)
         m.add(f"{name}ReferenceSetting", setting_cell(control, ref.iloc[0]) if len(ref) else "--")
         errs = [abs(float(own[f"{x}_error"].iloc[0])) for x, _ in OUTPUTS] if len(own) else []
-        worst = max(errs) if errs and all(math.isfinite(e) for e in errs) else float("nan")
-        m.add(f"{name}OwnMaxErrorPct", f"{100 * worst:.1f}" if math.isfinite(worst) else "--",
+        ok = bool(errs) and all(math.isfinite(e) for e in errs)
+        at = max(range(len(errs)), key=errs.__getitem__) if ok else None
+        m.add(f"{name}OwnMaxErrorPct", f"{100 * errs[at]:.1f}" if ok else "--",
               "largest |error| of the profile's own setting against the reference")
+        se = float(own[f"{OUTPUTS[at][0]}_error_se"].iloc[0]) if ok else float("nan")
+        m.add(f"{name}OwnMaxErrorSePct", f"{100 * se:.1f}" if math.isfinite(se) else "--",
+              "its standard error")
+        m.add(f"{name}OwnMaxErrorOutput", OUTPUTS[at][1] if ok else "--", "the output it is of")
         best = g[g["cheapest_within_5pct"]]
         m.add(f"{name}CheapestSetting", setting_cell(control, best.iloc[0]) if len(best) else "--")
 

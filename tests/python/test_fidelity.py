@@ -385,6 +385,8 @@ def test_paper_numbers_of_a_control_whose_reference_has_not_run():
     assert m.items["AtScaleCompactTimeStepOwnMaxErrorPct"][0] == "--"
     assert m.items["AtScaleCompressTimeStepReferenceSetting"][0] != "--"
     assert float(m.items["AtScaleCompressTimeStepOwnMaxErrorPct"][0]) > 0
+    assert m.items["AtScaleCompressTimeStepOwnMaxErrorOutput"][0] in [lab for _, lab in mft.OUTPUTS]
+    assert m.items["AtScaleCompactTimeStepOwnMaxErrorSePct"][0] == "--"
     numbers = mft.numbers(errors, None, "1", "paper").items
     assert numbers["CompactTimeStepReferenceSetting"][0] == "--"
     assert numbers["CompactTimeStepCheapestSetting"][0] == "--"
