@@ -75,16 +75,22 @@ struct dem::LaneKernel<LeanHertzMindlin>
 
 namespace {
 
-// The paper's full contact physics on the same packing.
-const char* kPaperPhysics = R"(contact: {normal: thornton_ning, yield_pressure: 300.0e6, tangential: mindlin_deresiewicz,
-          friction_particle: 0.3, friction_wall: 0.1, rolling: constant_torque, rolling_friction: 0.2}
-capillary: {model: pendular, surface_tension: 0.073, liquid_content: 0.05}
-)";
+// The paper's full contact physics on the same packing, with its rolling law (constant_torque)
+// or another (--rolling).
+std::string paper_physics_text(const std::string& rolling) {
+  const std::string roll =
+      rolling == "off" ? "rolling: \"off\"" : fmt::format("rolling: {}, rolling_friction: 0.2", rolling);
+  return fmt::format(R"(contact: {{normal: thornton_ning, yield_pressure: 300.0e6, tangential: mindlin_deresiewicz,
+          friction_particle: 0.3, friction_wall: 0.1, {}}}
+capillary: {{model: pendular, surface_tension: 0.073, liquid_content: 0.05}}
+)",
+                     roll);
+}
 
 std::string scene_text(const std::string& packing, const std::string& tangential,
-                       bool paper_physics = false) {
+                       bool paper_physics = false, const std::string& rolling = "constant_torque") {
   std::string contact =
-      paper_physics ? std::string(kPaperPhysics)
+      paper_physics ? paper_physics_text(rolling)
                     : fmt::format("contact: {{normal: hertz, tangential: {}, restitution: 0.5, "
                                   "friction_particle: 0.3, friction_wall: 0.1}}\n",
                                   tangential);
@@ -155,6 +161,7 @@ int main(int argc, char** argv) {
   std::vector<int> thread_counts{1, 2};
   bool full_only = false, paper_only = false;
   std::string tangential = "mindlin_deresiewicz";
+  std::string rolling = "constant_torque";
   app.add_option("--packing", packing, "id x y z d file");
   app.add_option("--warmup", warm, "untimed steps");
   app.add_option("--steps", steps, "timed steps");
@@ -166,6 +173,8 @@ int main(int argc, char** argv) {
                  "tangential law of the full build's rows (mindlin_incremental: a law without a "
                  "lane form, through the scalar loop)")
       ->check(CLI::IsMember({"mindlin_deresiewicz", "mindlin_incremental", "off"}));
+  app.add_option("--rolling", rolling, "rolling law of the paper physics rows")
+      ->check(CLI::IsMember({"constant_torque", "epsd", "off"}));
   CLI11_PARSE(app, argc, argv);
   if (!std::filesystem::exists(packing)) {
     fmt::print(stderr, "packing file {} not found (--packing)\n", packing);
@@ -178,7 +187,7 @@ int main(int argc, char** argv) {
   fmt::print("{:<34} {:>7} {:>14} {:>8} {:>8} {:>8} {:>8} {:>7} {:>7} {:>7}\n", "build", "threads",
              "particle-st/s", "neigh%", "pairs%", "gath+w%", "integ%", "Z", "builds", "pairs/N");
   const dem::Scene paper = dem::parse_scene(
-      scene_text(std::filesystem::absolute(packing).string(), "", true), "bench-paper");
+      scene_text(std::filesystem::absolute(packing).string(), "", true, rolling), "bench-paper");
   for (Row row : {Row::kFull, Row::kLean, Row::kPaper}) {
     if (row != Row::kFull && full_only) continue;
     if (row != Row::kPaper && paper_only) continue;
@@ -192,9 +201,10 @@ int main(int argc, char** argv) {
       }
       const double tot = best.t.total();
       fmt::print("{:<34} {:>7} {:>14.4g} {:>8.1f} {:>8.1f} {:>8.1f} {:>8.1f} {:>7.2f} {:>7} {:>7.2f}\n",
-                 row == Row::kPaper ? "paper physics (TN+MD+rolling+cap.)"
-                 : lean             ? "lean Hertz-Mindlin (no slots)"
-                                    : "full build (std::visit, Off slots)",
+                 row == Row::kPaper ? (rolling == "constant_torque" ? std::string("paper physics (TN+MD+rolling+cap.)")
+                                                      : fmt::format("paper physics, rolling {}", rolling))
+                 : lean             ? std::string("lean Hertz-Mindlin (no slots)")
+                                    : std::string("full build (std::visit, Off slots)"),
                  th,
                  best.pss, 100 * best.t.neighbor / tot, 100 * best.t.pairs / tot,
                  100 * best.t.gather_walls / tot, 100 * best.t.integrate / tot,

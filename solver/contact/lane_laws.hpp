@@ -6,11 +6,14 @@
 //  * BridgeLaneKernel: the paper's law, Thornton-Ning + Mindlin (paper form) + constant-torque
 //    rolling (spring) + pendular bridge, pairs touching and apart and the die
 //    (simd/paper_kernels.cpp); the punches and the step_cap regularisation run the scalar loops.
+//    The same law with rolling off, or with EPSD rolling, has the same lane form with its own
+//    rolling slot.
 // A law without a lane form runs the scalar loop only.
 #include "contact/contact_law.hpp"
 #include "simd/dispatch.hpp"
 
 #include <cstddef>
+#include <type_traits>
 
 namespace dem {
 
@@ -34,29 +37,61 @@ struct BridgeLaneKernel {
   static constexpr bool kAvailable = false;
 };
 
-template <>
-struct BridgeLaneKernel<ContactLaw<NormalThorntonNing, TangentialMindlinPaper, RollingConstantTorque, CapillaryPendular>> {
-  using Law = ContactLaw<NormalThorntonNing, TangentialMindlinPaper, RollingConstantTorque, CapillaryPendular>;
+/// The paper's law with a rolling slot of Rolling: constant torque (the spring form; its step
+/// cap runs the scalar loop), EPSD or none. Without rolling the kernels skip the rolling springs
+/// and write no moments: the same law less one slot, as the scalar law is.
+template <class Rolling>
+struct PaperLaneKernel {
+  using Law = ContactLaw<NormalThorntonNing, TangentialMindlinPaper, Rolling, CapillaryPendular>;
   static constexpr bool kAvailable = true;
-  /// The lane form is the spring regularisation's; the step cap runs the scalar loop.
-  static bool usable(const Law::Params& pp) { return !pp.r.step_cap && !pp.b.wall; }
-  /// The die's lane form (the wall's parameters).
-  static bool usable_wall(const Law::Params& pw) { return !pw.r.step_cap && pw.b.wall; }
-  static simd::PaperParams params(const Law::Params& pp) {
-    return {pp.n.e_star, pp.n.p_y, pp.n.c_y, pp.n.k_fy, pp.t.mu, pp.t.g_star, pp.r.mu_r, pp.r.kappa,
-            pp.b.gamma_cos, pp.b.theta, pp.b.phi, pp.b.s_min};
+  static constexpr bool kRolling = Rolling::kEnabled;
+  static constexpr bool kEpsd = std::is_same_v<Rolling, RollingEpsd>;
+  static constexpr simd::PaperRolling kForm =
+      !kRolling ? simd::PaperRolling::kOff : kEpsd ? simd::PaperRolling::kEpsd : simd::PaperRolling::kSpring;
+  static bool step_capped(const typename Law::Params& pp) {
+    if constexpr (kRolling)
+      return pp.r.step_cap;
+    else
+      return false;
   }
-  /// The fields of Law::History in doubles from its start.
+  /// The lane form is the spring regularisation's; the step cap runs the scalar loop.
+  static bool usable(const typename Law::Params& pp) { return !step_capped(pp) && !pp.b.wall; }
+  /// The die's lane form (the wall's parameters).
+  static bool usable_wall(const typename Law::Params& pw) { return !step_capped(pw) && pw.b.wall; }
+  static simd::PaperParams params(const typename Law::Params& pp) {
+    double mu_r = 0, kappa = 0;
+    if constexpr (kRolling) mu_r = pp.r.mu_r, kappa = pp.r.kappa;
+    return {pp.n.e_star, pp.n.p_y, pp.n.c_y, pp.n.k_fy, pp.t.mu, pp.t.g_star, mu_r, kappa,
+            pp.b.gamma_cos, pp.b.theta, pp.b.phi, pp.b.s_min, kForm};
+  }
+  /// The fields of Law::History in doubles from its start; mi = mj = -1 without rolling, mj = -1
+  /// with EPSD (one moment, mi).
   static simd::PaperLayout layout() {
-    static_assert(sizeof(Law::History) % sizeof(double) == 0 && alignof(Law::History) == alignof(double));
-    static_assert(sizeof(Law::History) == 15 * sizeof(double), "4 Thornton-Ning, 3 Mindlin, 6 rolling, 2 bridge");
-    const Law::History h{};
+    using History = typename Law::History;
+    static_assert(sizeof(History) % sizeof(double) == 0 && alignof(History) == alignof(double));
+    static_assert(sizeof(History) == (!kRolling ? 9 : kEpsd ? 12 : 15) * sizeof(double),
+                  "4 Thornton-Ning, 3 Mindlin, 6 rolling springs or 3 EPSD (if any), 2 bridge");
+    const History h{};
     const char* b = reinterpret_cast<const char*>(&h);
     auto at = [&](const void* f) { return std::ptrdiff_t((reinterpret_cast<const char*>(f) - b) / sizeof(double)); };
-    return {std::ptrdiff_t(sizeof(Law::History) / sizeof(double)), at(&h.n.delta_max), at(&h.n.f_max),
-            at(&h.n.r_p), at(&h.n.delta_p), at(h.t.xi.data()), at(h.r.mi.data()), at(h.r.mj.data()),
-            at(&h.b.volume), at(&h.b.s_rup)};
+    std::ptrdiff_t mi = -1, mj = -1;
+    if constexpr (kEpsd)
+      mi = at(h.r.m.data());
+    else if constexpr (kRolling)
+      mi = at(h.r.mi.data()), mj = at(h.r.mj.data());
+    return {std::ptrdiff_t(sizeof(History) / sizeof(double)), at(&h.n.delta_max), at(&h.n.f_max),
+            at(&h.n.r_p), at(&h.n.delta_p), at(h.t.xi.data()), mi, mj, at(&h.b.volume), at(&h.b.s_rup)};
   }
 };
+
+template <>
+struct BridgeLaneKernel<ContactLaw<NormalThorntonNing, TangentialMindlinPaper, RollingConstantTorque, CapillaryPendular>>
+    : PaperLaneKernel<RollingConstantTorque> {};
+template <>
+struct BridgeLaneKernel<ContactLaw<NormalThorntonNing, TangentialMindlinPaper, RollingOff, CapillaryPendular>>
+    : PaperLaneKernel<RollingOff> {};
+template <>
+struct BridgeLaneKernel<ContactLaw<NormalThorntonNing, TangentialMindlinPaper, RollingEpsd, CapillaryPendular>>
+    : PaperLaneKernel<RollingEpsd> {};
 
 }  // namespace dem

@@ -136,7 +136,7 @@ inline bool Engine<Law>::bridge_lane_pass(System& s, Real dt) {
   if (deferred_.size() < nthreads) deferred_.resize(nthreads);
   if (apart_.size() < nthreads) apart_.resize(nthreads);
   if (acting_.size() < nthreads) acting_.resize(nthreads);
-  roll_.resize(p.size());
+  if constexpr (Law::kMoments) roll_.resize(p.size());
   const simd::ParticleArrays pa = arrays(s.p);
   const simd::PairArrays pl{list_.i.data(), list_.j.data(), list_.rsum.data(), list_.m_star.data()};
   const simd::PaperParams kp = BridgeLaneKernel<Law>::params(pp_);

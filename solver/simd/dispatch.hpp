@@ -108,17 +108,25 @@ std::size_t hertz_mindlin_die(const Index* cand, std::size_t q0, std::size_t q1,
                               std::uint8_t* act, double* wall_f, std::uint8_t* wall_touch,
                               WallLoadSums& acc, double dt);
 
+/// The rolling slot of a law the paper kernels run: none, RollingConstantTorque in its spring
+/// form (a spring per side, PaperLayout mi and mj) or RollingEpsd (one moment, PaperLayout mi).
+enum class PaperRolling { kOff, kSpring, kEpsd };
+
 /// The paper's law between particles (Thornton-Ning, Mindlin in the paper's form, constant-torque
-/// rolling with its spring, pendular bridge) as the lane kernels read it.
+/// rolling with its spring, pendular bridge) as the lane kernels read it; the same law with
+/// another rolling slot (EPSD or none).
 struct PaperParams {
   double e_star, p_y, c_y, k_fy;        // NormalThorntonNing
   double mu, g_star;                    // TangentialMindlinPaper
-  double mu_r, kappa;                   // RollingConstantTorque, spring form
+  double mu_r, kappa;                   // the rolling law (spring or EPSD)
   double gamma_cos, theta, phi, s_min;  // CapillaryPendular, particle-particle
+  PaperRolling rolling = PaperRolling::kSpring;
 };
 
 /// Where the fields of a pair's history lie, in doubles from the pair's start; stride doubles
 /// a pair. The engine takes them from the law's History, so the kernels need not know it.
+/// Without rolling (PaperParams::rolling) mi = mj = -1 and PaperState's mi and mj and paper_die's
+/// roll are neither read nor written; with EPSD mi is its one moment and mj = -1.
 struct PaperLayout {
   std::ptrdiff_t stride, delta_max, f_max, r_p, delta_p, xi, mi, mj, volume, s_rup;
 };

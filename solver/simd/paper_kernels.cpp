@@ -58,6 +58,8 @@ std::size_t SweepBridged(std::size_t k0, std::size_t k1, const double* x, const 
 }
 
 // ---- Thornton-Ning + Mindlin (paper form) + constant-torque rolling spring + pendular bridge -----
+// The same law with EPSD rolling (PaperParams::rolling) takes the EPSD moment instead of the
+// springs; without rolling no rolling history is read or written and no moments are stored.
 
 /// RollingConstantTorque::eval's one side (spring form), per lane: m <- m - k0 R^2 w, capped at
 /// mu_r R F_n.
@@ -69,6 +71,24 @@ HWY_INLINE V3 rolling_side(const V3& m, const V3& w, V r, V k0, V mu_r, V fn) {
   if (any(over)) mm = select(over, mm * (cap / sqrt(n2)), mm);
   return mm;
 }
+
+/// RollingEpsd::eval, per lane: the stored moment turned into the contact plane, less
+/// k_r dt w_rel,t (k_r = kappa (2 E* a) mu_r^2 R*^2), capped at mu_r R* F_n. wj: zero for a wall.
+HWY_INLINE V3 epsd_moment(const V3& m_old, const V3& n, const V3& wi, const V3& wj, V r_star, V a, V fn,
+                          double e_star, double mu_r_s, double kappa, double dt) {
+  const V3 wr = wi - wj;
+  const V3 wt = wr - dot(wr, n) * n;
+  const V mu_r = splat(mu_r_s);
+  const V kr = splat(kappa) * (splat(2.0) * splat(e_star) * a) * mu_r * mu_r * r_star * r_star;
+  V3 m = rotate_into_plane(m_old, n) - (kr * splat(dt)) * wt;
+  const V cap = mu_r * r_star * fn;
+  const V n2 = squared_norm(m);
+  const M over = hn::Gt(n2, cap * cap);
+  if (any(over)) m = select(over, m * (cap / sqrt(n2)), m);
+  return m;
+}
+
+HWY_INLINE V3 neg(const V3& a) { return {hn::Neg(a.x), hn::Neg(a.y), hn::Neg(a.z)}; }
 
 /// NormalThorntonNing::eval, per lane, from the overlap, R* and the stored delta_max, R_p and
 /// delta_p: F_n, the contact radius, whether the lane loads on its virgin curve and, for those
@@ -125,6 +145,8 @@ std::size_t PaperPairs(const Touching& t, std::size_t q0, std::size_t q1, const 
                        const PaperParams& pp, const PaperLayout& L, const PaperState& st, double dt) {
   const CapillaryPendular::Params bp{pp.gamma_cos, pp.theta, pp.phi, pp.s_min, false, false};
   const std::ptrdiff_t S = L.stride;
+  const bool rolling = pp.rolling != PaperRolling::kOff;  // without it no moments are written
+  const bool epsd = pp.rolling == PaperRolling::kEpsd;
   double* const hb = st.hist;
   const V e_star = splat(pp.e_star);
   std::size_t q = q0;
@@ -166,12 +188,19 @@ std::size_t PaperPairs(const Touching& t, std::size_t q0, std::size_t q1, const 
     store_idx3(xi_new, hb + L.xi, ks, 0xFFu, S);
 
     // RollingConstantTorque::eval, spring form: k_r,i dt = kappa (2 E* a) mu_r^2 R_i^2 dt
-    const V mu_r = splat(pp.mu_r);
-    const V k0 = splat(pp.kappa) * (splat(2.0) * e_star * a) * mu_r * mu_r * splat(dt);
-    const V3 mi = rolling_side(load_idx3(hb + L.mi, ks, S), wa, ri, k0, mu_r, fn);
-    const V3 mj = rolling_side(load_idx3(hb + L.mj, ks, S), wb, rj, k0, mu_r, fn);
-    store_idx3(mi, hb + L.mi, ks, 0xFFu, S);
-    store_idx3(mj, hb + L.mj, ks, 0xFFu, S);
+    V3 mi = zero3(), mj = zero3();
+    if (epsd) {  // RollingEpsd::eval: +M on i, -M on j
+      mi = epsd_moment(load_idx3(hb + L.mi, ks, S), n, wa, wb, r_star, a, fn, pp.e_star, pp.mu_r, pp.kappa, dt);
+      mj = neg(mi);
+      store_idx3(mi, hb + L.mi, ks, 0xFFu, S);
+    } else if (rolling) {
+      const V mu_r = splat(pp.mu_r);
+      const V k0 = splat(pp.kappa) * (splat(2.0) * e_star * a) * mu_r * mu_r * splat(dt);
+      mi = rolling_side(load_idx3(hb + L.mi, ks, S), wa, ri, k0, mu_r, fn);
+      mj = rolling_side(load_idx3(hb + L.mj, ks, S), wb, rj, k0, mu_r, fn);
+      store_idx3(mi, hb + L.mi, ks, 0xFFu, S);
+      store_idx3(mj, hb + L.mj, ks, 0xFFu, S);
+    }
 
     // CapillaryPendular::eval: a touching pair without a bridge forms one
     const M form = hn::And(hn::Gt(delta, zero()), hn::Eq(load_idx(hb + L.volume, ks, S), zero()));
@@ -202,8 +231,10 @@ std::size_t PaperPairs(const Touching& t, std::size_t q0, std::size_t q1, const 
     const V3 f = (hn::Neg(fn) * n + ft) + fc * n;
     store_idx3(f, st.f, ks);
     store_idx3(cross(n, ft), st.arm, ks);
-    store_idx3(mi, st.mi, ks);
-    store_idx3(mj, st.mj, ks);
+    if (rolling) {
+      store_idx3(mi, st.mi, ks);
+      store_idx3(mj, st.mj, ks);
+    }
     for (std::size_t l = 0; l < kN; ++l) st.active[ks[l]] = 1;
   }
   return q;
@@ -256,8 +287,10 @@ std::size_t PaperApart(const Index* apart, std::size_t q0, std::size_t q1, const
     }
     store_idx3(f, st.f, ks);
     store_idx3(zero3(), st.arm, ks);
-    store_idx3(zero3(), st.mi, ks);
-    store_idx3(zero3(), st.mj, ks);
+    if (pp.rolling != PaperRolling::kOff) {  // a law with rolling: its moments
+      store_idx3(zero3(), st.mi, ks);
+      store_idx3(zero3(), st.mj, ks);
+    }
   }
   return q;
 }
@@ -275,6 +308,7 @@ std::size_t PaperDie(const Index* cand, std::size_t q0, std::size_t q1, double r
                      double* roll, double* wall_f, std::uint8_t* wall_touch, WallLoadSums& acc, double dt) {
   const CapillaryPendular::Params bp{pw.gamma_cos, pw.theta, pw.phi, pw.s_min, true, exact_wall};
   const std::ptrdiff_t S = L.stride;
+  const bool rolling = pw.rolling != PaperRolling::kOff;  // without it roll is not touched
   const V e_star = splat(pw.e_star);
   std::size_t q = q0;
   for (; q + kN <= q1; q += kN) {
@@ -308,11 +342,17 @@ std::size_t PaperDie(const Index* cand, std::size_t q0, std::size_t q1, double r
       V3 ft, xi_new;
       mindlin_paper(n, vt, load_idx3(hb + L.xi, ci, S), fn, a, pw.mu, pw.g_star, dt, ft, xi_new);
       store_idx3(xi_new, hb + L.xi, ci, touch, S);
-      // RollingConstantTorque::eval: the particle's side (the wall's, R = 0, carries nothing)
-      const V mu_r = splat(pw.mu_r);
-      const V k0 = splat(pw.kappa) * (splat(2.0) * e_star * a) * mu_r * mu_r * splat(dt);
-      mi = rolling_side(load_idx3(hb + L.mi, ci, S), w, r, k0, mu_r, fn);
-      store_idx3(mi, hb + L.mi, ci, touch, S);
+      // RollingConstantTorque::eval: the particle's side (the wall's, R = 0, carries nothing);
+      // RollingEpsd::eval on R* = R with the wall at rest
+      if (pw.rolling == PaperRolling::kEpsd) {
+        mi = epsd_moment(load_idx3(hb + L.mi, ci, S), n, w, zero3(), r, a, fn, pw.e_star, pw.mu_r, pw.kappa, dt);
+        store_idx3(mi, hb + L.mi, ci, touch, S);
+      } else if (rolling) {
+        const V mu_r = splat(pw.mu_r);
+        const V k0 = splat(pw.kappa) * (splat(2.0) * e_star * a) * mu_r * mu_r * splat(dt);
+        mi = rolling_side(load_idx3(hb + L.mi, ci, S), w, r, k0, mu_r, fn);
+        store_idx3(mi, hb + L.mi, ci, touch, S);
+      }
       // CapillaryPendular::eval, the wall form: a touching particle without a bridge forms one
       const unsigned fb = bits(hn::Eq(vol0, zero())) & touch;
       for (std::size_t l = 0; l < kN; ++l) {
@@ -365,7 +405,7 @@ std::size_t PaperDie(const Index* cand, std::size_t q0, std::size_t q1, double r
         for (int c = 0; c < 3; ++c) {
           p.f[3 * i + c] += fl[c];
           p.t[3 * i + c] += ri * ta[3 * l + c];
-          roll[3 * i + c] += ma[3 * l + c];
+          if (rolling) roll[3 * i + c] += ma[3 * l + c];
         }
       } else if ((bridged >> l) & 1u) {
         const double v = (rup >> l) & 1u ? 0.0 : h[L.volume], sr = (rup >> l) & 1u ? 0.0 : h[L.s_rup];

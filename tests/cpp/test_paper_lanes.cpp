@@ -11,13 +11,15 @@
 //  bridge: one forming (the cube root), one held, one whose rupture gap is passed.
 // Then the whole engine (bridge-law pair pass) on each target, 1 and 2 threads, against the
 // scalar loops alone, through contacts that form, yield, unload and open, bridges that hold
-// apart and rupture.
+// apart and rupture. Each test runs the paper's law and the same law with rolling off (its lane
+// form without the rolling springs) and with EPSD rolling (one moment, turned with the contact).
 #include <gtest/gtest.h>
 #include <omp.h>
 
 #include <algorithm>
 #include <cstring>
 #include <random>
+#include <type_traits>
 #include <vector>
 
 #include "contact/lane_laws.hpp"
@@ -33,8 +35,14 @@ using dem::Vec3;
 using dem::test::for_each_lane_target;
 using Law = dem::ContactLaw<dem::NormalThorntonNing, dem::TangentialMindlinPaper, dem::RollingConstantTorque,
                             dem::CapillaryPendular>;
-using Kernel = dem::BridgeLaneKernel<Law>;
-static_assert(Kernel::kAvailable);
+using LawNoRolling =
+    dem::ContactLaw<dem::NormalThorntonNing, dem::TangentialMindlinPaper, dem::RollingOff, dem::CapillaryPendular>;
+using LawEpsd =
+    dem::ContactLaw<dem::NormalThorntonNing, dem::TangentialMindlinPaper, dem::RollingEpsd, dem::CapillaryPendular>;
+static_assert(dem::BridgeLaneKernel<Law>::kAvailable && dem::BridgeLaneKernel<LawNoRolling>::kAvailable &&
+              dem::BridgeLaneKernel<LawEpsd>::kAvailable);
+template <class L>
+constexpr bool kSprings = std::is_same_v<typename L::Rolling, dem::RollingConstantTorque>;
 
 bool same_bits(const void* a, const void* b, std::size_t n) { return std::memcmp(a, b, n) == 0; }
 
@@ -52,16 +60,18 @@ dem::InteractionSpec paper_spec() {
   return s;
 }
 
+template <class L>
 struct Setup {
   dem::Particles p;
   dem::PairList list;
-  std::vector<Law::History> hist;
+  std::vector<typename L::History> hist;
 };
 
 /// n_pairs disjoint pairs (2k, 2k+1), each slot's branch chosen per pair at random.
-Setup make_setup(std::mt19937_64& rng, int n_pairs, const Law::Params& pp) {
+template <class L>
+Setup<L> make_setup(std::mt19937_64& rng, int n_pairs, const typename L::Params& pp) {
   std::uniform_real_distribution<Real> u(0, 1);
-  Setup s;
+  Setup<L> s;
   s.p.resize(2 * n_pairs);
   s.hist.resize(n_pairs);
   for (int k = 0; k < n_pairs; ++k) {
@@ -75,7 +85,7 @@ Setup make_setup(std::mt19937_64& rng, int n_pairs, const Law::Params& pp) {
     // 0, 1: virgin below / past yield; 2: unloading a yielded contact; 3: unloading, never
     // yielded; 4: inside the dent
     Real delta = normal == 0 ? dy * (0.05 + 0.9 * u(rng)) : dy * (1.5 + 20 * u(rng));
-    Law::History& h = s.hist[k];
+    typename L::History& h = s.hist[k];
     if (normal >= 2) {
       h.n.delta_max = delta * (1.05 + u(rng));
       h.n.f_max = 1e-3;
@@ -100,9 +110,16 @@ Setup make_setup(std::mt19937_64& rng, int n_pairs, const Law::Params& pp) {
       h.t.xi = 10.0 * delta * t;  // far past xi_max: sliding
     }
     const Real f_scale = 4.0 / 3.0 * pp.n.e_star * std::sqrt(rs * delta) * delta;
-    const Real cap_i = pp.r.mu_r * ra * f_scale;
-    h.r.mi = (u(rng) < 0.5 ? 0.1 : 3.0) * cap_i * Vec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5);
-    h.r.mj = (u(rng) < 0.5 ? 0.1 : 3.0) * cap_i * Vec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5);
+    const Real r1 = u(rng), r2 = u(rng), r3 = u(rng), r4 = u(rng), r5 = u(rng), r6 = u(rng), r7 = u(rng),
+               r8 = u(rng);  // drawn with or without rolling: the other slots' branches stay the same
+    if constexpr (kSprings<L>) {
+      const Real cap_i = pp.r.mu_r * ra * f_scale;
+      h.r.mi = (r1 < 0.5 ? 0.1 : 3.0) * cap_i * Vec3(r2 - 0.5, r3 - 0.5, r4 - 0.5);
+      h.r.mj = (r5 < 0.5 ? 0.1 : 3.0) * cap_i * Vec3(r6 - 0.5, r7 - 0.5, r8 - 0.5);
+    } else if constexpr (L::Rolling::kEnabled) {  // EPSD: one moment, off the plane a little
+      const Real cap = pp.r.mu_r * rs * f_scale;
+      h.r.m = (r1 < 0.5 ? 0.1 : 3.0) * cap * Vec3(r2 - 0.5, r3 - 0.5, r4 - 0.5) + 1e-3 * cap * (r5 - 0.5) * dir;
+    }
     const int bridge = int(u(rng) * 3);  // 0: forms; 1: held; 2: rupture gap passed
     if (bridge > 0) {
       h.b.volume = dem::CapillaryPendular::bridge_volume(pp.b, ra, rb, false) * (0.5 + u(rng));
@@ -117,24 +134,26 @@ Setup make_setup(std::mt19937_64& rng, int n_pairs, const Law::Params& pp) {
   return s;
 }
 
+template <class L>
 void check(std::uint64_t seed) {
-  const Law::Params pp = Law::make(paper_spec());
+  using Kernel = dem::BridgeLaneKernel<L>;
+  const typename L::Params pp = L::make(paper_spec());
   ASSERT_TRUE(Kernel::usable(pp));
   const Real dt = 1.0349e-8;
   std::mt19937_64 rng(seed);
   constexpr int kPairs = 64;
-  Setup s = make_setup(rng, kPairs, pp);
+  Setup<L> s = make_setup<L>(rng, kPairs, pp);
   std::vector<Index> order(kPairs);
   for (int k = 0; k < kPairs; ++k) order[k] = k;
   std::shuffle(order.begin(), order.end(), rng);
   // scalar: the engine's touching-pair body
-  std::vector<Law::History> h_scalar = s.hist;
+  std::vector<typename L::History> h_scalar = s.hist;
   std::vector<dem::PairForce> pf_scalar(kPairs);
   for (int k = 0; k < kPairs; ++k) {
     const Index a = s.list.i[k], b = s.list.j[k];
     const dem::ContactGeometry g = dem::sphere_sphere(s.p.x[a], s.p.x[b], s.p.r[a], s.p.r[b], s.p.v[a],
                                                       s.p.v[b], s.p.w[a], s.p.w[b], s.list.m_star[k]);
-    pf_scalar[k] = Law::eval(g, pp, h_scalar[k], dt);
+    pf_scalar[k] = L::eval(g, pp, h_scalar[k], dt);
   }
   // lanes, in shuffled order: the touching list as the first sweep leaves it
   std::vector<Index> tk(order.begin(), order.end()), ti(kPairs + 8), tj(kPairs + 8);
@@ -152,44 +171,65 @@ void check(std::uint64_t seed) {
   auto vd = [](std::vector<Vec3>& a) { return reinterpret_cast<double*>(a.data()); };
   const dem::simd::ParticleArrays pa{vd(s.p.x), vd(s.p.v), vd(s.p.w), vd(s.p.f), vd(s.p.t),
                                      s.p.r.data(), s.p.inv_m.data(), s.p.inv_I.data()};
-  std::vector<Law::History> h_lanes = s.hist;
+  std::vector<typename L::History> h_lanes = s.hist;
   std::vector<Vec3> f(kPairs, Vec3::Constant(-1)), arm(kPairs, Vec3::Constant(-1)), mi(kPairs), mj(kPairs);
   std::vector<std::uint8_t> active(kPairs, 0);
-  const dem::simd::PaperState ps{reinterpret_cast<double*>(h_lanes.data()), vd(f), vd(arm), vd(mi), vd(mj),
-                                 active.data()};
+  // without rolling the kernel writes no moments: no arrays to write them to
+  constexpr bool kRolling = L::Rolling::kEnabled;
+  const dem::simd::PaperState ps{reinterpret_cast<double*>(h_lanes.data()), vd(f), vd(arm),
+                                 kRolling ? vd(mi) : nullptr, kRolling ? vd(mj) : nullptr, active.data()};
   const std::size_t done =
       dem::simd::paper_pairs(touching, 0, kPairs, pa, Kernel::params(pp), Kernel::layout(), ps, dt);
   ASSERT_EQ(done, std::size_t(kPairs)) << "64 pairs are whole batches of every width";
   int yielded = 0, dent = 0, formed = 0, ruptured = 0, sliding = 0, capped = 0;
   for (int k = 0; k < kPairs; ++k) {
-    const Law::History &hs = h_scalar[k], &hl = h_lanes[k], &h0 = s.hist[k];
+    const typename L::History &hs = h_scalar[k], &hl = h_lanes[k], &h0 = s.hist[k];
     EXPECT_EQ(active[k], 1) << k;
-    EXPECT_TRUE(same_bits(&hl, &hs, sizeof(Law::History))) << "pair " << k << ": the history";
+    EXPECT_TRUE(same_bits(&hl, &hs, sizeof(typename L::History))) << "pair " << k << ": the history";
     EXPECT_TRUE(same_bits(f[k].data(), pf_scalar[k].f.data(), sizeof(Vec3)))
         << "pair " << k << ": F " << f[k].transpose() << " vs " << pf_scalar[k].f.transpose();
     EXPECT_TRUE(same_bits(arm[k].data(), pf_scalar[k].arm.data(), sizeof(Vec3))) << "pair " << k;
-    EXPECT_TRUE(same_bits(mi[k].data(), pf_scalar[k].mi.data(), sizeof(Vec3))) << "pair " << k;
-    EXPECT_TRUE(same_bits(mj[k].data(), pf_scalar[k].mj.data(), sizeof(Vec3))) << "pair " << k;
+    if constexpr (kRolling) {
+      EXPECT_TRUE(same_bits(mi[k].data(), pf_scalar[k].mi.data(), sizeof(Vec3))) << "pair " << k;
+      EXPECT_TRUE(same_bits(mj[k].data(), pf_scalar[k].mj.data(), sizeof(Vec3))) << "pair " << k;
+      if constexpr (kSprings<L>)
+        capped += hs.r.mi.norm() < 0.999 * h0.r.mi.norm();
+      else
+        capped += hs.r.m.norm() < 0.999 * h0.r.m.norm();
+    }
     yielded += hs.n.delta_p > 0 && h0.n.delta_max == 0;
     dent += pf_scalar[k].fn == 0;
     formed += h0.b.volume == 0 && hs.b.volume > 0;
     ruptured += h0.b.volume > 0 && hs.b.volume == 0;
     sliding += hs.t.xi.norm() < 0.999 * h0.t.xi.norm();
-    capped += hs.r.mi.norm() < 0.999 * h0.r.mi.norm();
   }
   EXPECT_GT(yielded, 0);
   EXPECT_GT(dent, 0);
   EXPECT_GT(formed, 0);
   EXPECT_GT(ruptured, 0);
   EXPECT_GT(sliding, 0);
-  EXPECT_GT(capped, 0);
+  if constexpr (kRolling) {
+    EXPECT_GT(capped, 0);
+  }
 }
 
 }  // namespace
 
 TEST(PaperLanes, SameBitsAsScalarOnEveryBranch) {
   for_each_lane_target([] {
-    for (std::uint64_t seed = 1; seed <= 20; ++seed) check(seed);
+    for (std::uint64_t seed = 1; seed <= 20; ++seed) check<Law>(seed);
+  });
+}
+
+TEST(PaperLanes, WithoutRollingSameBitsAsScalarOnEveryBranch) {
+  for_each_lane_target([] {
+    for (std::uint64_t seed = 1; seed <= 20; ++seed) check<LawNoRolling>(seed);
+  });
+}
+
+TEST(PaperLanes, EpsdRollingSameBitsAsScalarOnEveryBranch) {
+  for_each_lane_target([] {
+    for (std::uint64_t seed = 1; seed <= 20; ++seed) check<LawEpsd>(seed);
   });
 }
 
@@ -197,16 +237,18 @@ TEST(PaperLanes, SameBitsAsScalarOnEveryBranch) {
 
 namespace {
 
+template <class L>
 void check_apart(std::uint64_t seed) {
-  const Law::Params pp = Law::make(paper_spec());
+  using Kernel = dem::BridgeLaneKernel<L>;
+  const typename L::Params pp = L::make(paper_spec());
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<Real> u(0, 1);
   constexpr int kPairs = 64;
-  Setup s = make_setup(rng, kPairs, pp);  // then pulled apart
+  Setup<L> s = make_setup<L>(rng, kPairs, pp);  // then pulled apart
   int kinds[3] = {0, 0, 0};
   for (int k = 0; k < kPairs; ++k) {
     const Index a = s.list.i[k], b = s.list.j[k];
-    Law::History& h = s.hist[k];
+    typename L::History& h = s.hist[k];
     const int kind = int(u(rng) * 3);  // 0: held; 1: past its rupture gap; 2: no bridge
     ++kinds[kind];
     h.b.volume = kind == 2 ? 0.0 : dem::CapillaryPendular::bridge_volume(pp.b, s.p.r[a], s.p.r[b], false);
@@ -216,18 +258,18 @@ void check_apart(std::uint64_t seed) {
     s.p.x[b] = s.p.x[a] + (s.p.r[a] + s.p.r[b] + gap) * dir;
   }
   // scalar: the engine's apart_pair for an active pair
-  std::vector<Law::History> h_scalar = s.hist;
+  std::vector<typename L::History> h_scalar = s.hist;
   std::vector<Vec3> f_scalar(kPairs);
   std::vector<std::uint8_t> act_scalar(kPairs);
   for (int k = 0; k < kPairs; ++k) {
     const Index a = s.list.i[k], b = s.list.j[k];
-    if (Law::bridged(h_scalar[k])) {
+    if (L::bridged(h_scalar[k])) {
       const dem::ContactGeometry g = dem::sphere_sphere(s.p.x[a], s.p.x[b], s.p.r[a], s.p.r[b], s.p.v[a],
                                                         s.p.v[b], s.p.w[a], s.p.w[b], s.list.m_star[k]);
-      f_scalar[k] = Law::eval_separated(g, pp, h_scalar[k]).f;
-      act_scalar[k] = Law::bridged(h_scalar[k]);
+      f_scalar[k] = L::eval_separated(g, pp, h_scalar[k]).f;
+      act_scalar[k] = L::bridged(h_scalar[k]);
     } else {
-      h_scalar[k] = Law::History{};
+      h_scalar[k] = typename L::History{};
       f_scalar[k].setZero();
       act_scalar[k] = 0;
     }
@@ -239,17 +281,20 @@ void check_apart(std::uint64_t seed) {
   const dem::simd::ParticleArrays pa{vd(s.p.x), vd(s.p.v), vd(s.p.w), vd(s.p.f), vd(s.p.t),
                                      s.p.r.data(), s.p.inv_m.data(), s.p.inv_I.data()};
   const dem::simd::PairArrays pl{s.list.i.data(), s.list.j.data(), s.list.rsum.data(), s.list.m_star.data()};
-  std::vector<Law::History> h_lanes = s.hist;
+  std::vector<typename L::History> h_lanes = s.hist;
   std::vector<Vec3> f(kPairs, Vec3::Constant(-1)), arm(kPairs, Vec3::Constant(-1)), mi(kPairs, Vec3::Constant(-1)),
       mj(kPairs, Vec3::Constant(-1));
   std::vector<std::uint8_t> active(kPairs, 1);
-  const dem::simd::PaperState ps{reinterpret_cast<double*>(h_lanes.data()), vd(f), vd(arm), vd(mi), vd(mj),
-                                 active.data()};
+  constexpr bool kRolling = L::Rolling::kEnabled;
+  if (!kRolling) mi.assign(kPairs, Vec3::Zero()), mj.assign(kPairs, Vec3::Zero());  // not written
+  const dem::simd::PaperState ps{reinterpret_cast<double*>(h_lanes.data()), vd(f), vd(arm),
+                                 kRolling ? vd(mi) : nullptr, kRolling ? vd(mj) : nullptr, active.data()};
   ASSERT_EQ(dem::simd::paper_apart(order.data(), 0, kPairs, pa, pl, Kernel::params(pp), Kernel::layout(), ps),
             std::size_t(kPairs));
   for (int k = 0; k < kPairs; ++k) {
     EXPECT_EQ(active[k], act_scalar[k]) << k;
-    EXPECT_TRUE(same_bits(&h_lanes[k], &h_scalar[k], sizeof(Law::History))) << "pair " << k << ": the history";
+    EXPECT_TRUE(same_bits(&h_lanes[k], &h_scalar[k], sizeof(typename L::History)))
+        << "pair " << k << ": the history";
     EXPECT_TRUE(same_bits(f[k].data(), f_scalar[k].data(), sizeof(Vec3)))
         << "pair " << k << ": F " << f[k].transpose() << " vs " << f_scalar[k].transpose();
     for (const Vec3* z : {&arm[k], &mi[k], &mj[k]}) EXPECT_TRUE(same_bits(z->data(), Vec3::Zero().eval().data(), sizeof(Vec3)));
@@ -261,7 +306,11 @@ void check_apart(std::uint64_t seed) {
 
 TEST(PaperLanes, ApartPairsSameBitsAsScalar) {
   for_each_lane_target([] {
-    for (std::uint64_t seed = 1; seed <= 20; ++seed) check_apart(seed);
+    for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+      check_apart<Law>(seed);
+      check_apart<LawNoRolling>(seed);
+      check_apart<LawEpsd>(seed);
+    }
   });
 }
 
@@ -271,7 +320,8 @@ namespace {
 
 // The same law under another name: no BridgeLaneKernel specialisation, so the engine runs it
 // through the scalar loop only.
-struct ScalarPaper : Law {};
+template <class L>
+struct ScalarOf : L {};
 
 /// A jittered cubic lattice of polydisperse spheres squeezed to overlap, moving and spinning at
 /// random: contacts form, yield, unload and open during the run, bridges hold apart and break.
@@ -354,21 +404,35 @@ bool same_state(const dem::System& a, const dem::System& b) {
 
 }  // namespace
 
-TEST(PaperLanes, EnginePairPassSameBitsAsScalarLoopWithOneAndTwoThreads) {
+namespace {
+
+template <class L>
+void check_engine_pairs() {
   // 48 um: a squeezed bed, most listed pairs act (rows and a fused gather on 2 threads);
   // 57 um: a loose one, few act (dynamic chunks, the gather after)
   for (Real spacing : {48e-6, 57e-6}) {
     dem::simd::force(dem::simd::Target::kScalar);
-    const dem::System ref = run_engine<ScalarPaper>(1, 600, spacing);
-    EXPECT_TRUE(same_state(run_engine<Law>(2, 600, spacing), ref)) << "scalar path, 2 threads";
+    const dem::System ref = run_engine<ScalarOf<L>>(1, 600, spacing);
+    EXPECT_TRUE(same_state(run_engine<L>(2, 600, spacing), ref)) << "scalar path, 2 threads";
     for_each_lane_target([&] {
-      EXPECT_TRUE(same_state(run_engine<Law>(1, 600, spacing), ref)) << "1 thread, spacing " << spacing;
-      EXPECT_TRUE(same_state(run_engine<Law>(2, 600, spacing), ref)) << "2 threads, spacing " << spacing;
+      EXPECT_TRUE(same_state(run_engine<L>(1, 600, spacing), ref)) << "1 thread, spacing " << spacing;
+      EXPECT_TRUE(same_state(run_engine<L>(2, 600, spacing), ref)) << "2 threads, spacing " << spacing;
     });
   }
 }
 
-TEST(PaperLanes, EngineDieSameBitsAsScalarLoopWithOneAndTwoThreads) {
+}  // namespace
+
+TEST(PaperLanes, EnginePairPassSameBitsAsScalarLoopWithOneAndTwoThreads) { check_engine_pairs<Law>(); }
+
+TEST(PaperLanes, WithoutRollingEnginePairPassSameBitsAsScalarLoop) { check_engine_pairs<LawNoRolling>(); }
+
+TEST(PaperLanes, EpsdRollingEnginePairPassSameBitsAsScalarLoop) { check_engine_pairs<LawEpsd>(); }
+
+namespace {
+
+template <class L>
+void check_engine_die() {
   // the die's candidates in lanes and scalar tails against the scalar law alone: particle
   // state and the die loads, bit for bit, with the short and the exact wall bridge
   auto same_loads = [](const dem::System& a, const dem::System& b) {
@@ -378,14 +442,22 @@ TEST(PaperLanes, EngineDieSameBitsAsScalarLoopWithOneAndTwoThreads) {
   for (bool exact : {false, true}) {
     long most = 0;
     dem::simd::force(dem::simd::Target::kScalar);
-    const dem::System ref = run_engine<ScalarPaper>(1, 600, 0.0, exact, &most);
+    const dem::System ref = run_engine<ScalarOf<L>>(1, 600, 0.0, exact, &most);
     ASSERT_GE(most, 24) << "the die must carry contacts for this test to mean anything";
     for_each_lane_target([&] {
       for (int threads : {1, 2}) {
-        const dem::System lanes = run_engine<Law>(threads, 600, 0.0, exact);
+        const dem::System lanes = run_engine<L>(threads, 600, 0.0, exact);
         EXPECT_TRUE(same_state(lanes, ref)) << threads << " thread(s), exact wall bridge " << exact;
         EXPECT_TRUE(same_loads(lanes, ref)) << threads << " thread(s), exact wall bridge " << exact;
       }
     });
   }
 }
+
+}  // namespace
+
+TEST(PaperLanes, EngineDieSameBitsAsScalarLoopWithOneAndTwoThreads) { check_engine_die<Law>(); }
+
+TEST(PaperLanes, WithoutRollingEngineDieSameBitsAsScalarLoop) { check_engine_die<LawNoRolling>(); }
+
+TEST(PaperLanes, EpsdRollingEngineDieSameBitsAsScalarLoop) { check_engine_die<LawEpsd>(); }
