@@ -115,9 +115,31 @@ def within_mark(r):
     return mark
 
 
+OUTPUT_LABELS = dict(OUTPUTS + FILL_OUTPUTS)
+
+
+def verdict_cell(r):
+    """The verdict with the seed scatter (summarise_fidelity.verdict): "within" (every judged
+    |error| + 2 SE <= 5 %), "exceeds" or "open" (not resolved by the seeds) with the outputs
+    concerned; "--" where the table has no verdict."""
+    v = r.get("verdict")
+    if float(r["factor"]) == float(r["reference"]):
+        return "ref."
+    if not isinstance(v, str):
+        return "--"
+    if v == "within":
+        return "within"
+    names = r.get("exceeding" if v == "exceeds" else "unresolved")
+    labels = ", ".join(OUTPUT_LABELS.get(x, tex_escape(x)) for x in str(names).split(";")
+                       if isinstance(names, str) and x)
+    return ("exceeds" if v == "exceeds" else "open") + (f": {labels}" if labels else "")
+
+
 def table_accuracy(errors, outputs=OUTPUTS):
     """One row per control and setting; an output no setting of the control moves (a control
-    of the compression leaves p_c alone: every error exactly 0) reads "=" beside its reference."""
+    of the compression leaves p_c alone: every error exactly 0) reads "=" beside its reference.
+    The last columns: the strict mark (every mean error within 5 %) and the verdict with two
+    standard errors (verdict_cell)."""
     rows = []
     for control, g in errors.groupby("control", sort=False):
         unmoved = {x for x, _ in outputs if (g[f"{x}_error"].astype(float) == 0).all()}
@@ -128,10 +150,10 @@ def table_accuracy(errors, outputs=OUTPUTS):
                      f"{int(r['n_seeds'])}", fmt(r["cost_s"], 3)]
             cells += ["=" if x in unmoved and not ref else
                       pct_cell(float(r[f"{x}_error"]), float(r[f"{x}_error_se"])) for x, _ in outputs]
-            rows.append(cells + [mark])
+            rows.append(cells + [mark, verdict_cell(r)])
     head = ["control", "setting", "seeds", "cost [s]"] + [f"{lab} [\\%]" for _, lab in outputs]
-    head += ["$\\le$5\\,\\%"]
-    return tabular("llrr" + "r" * len(outputs) + "c", head, rows)
+    head += ["$\\le$5\\,\\%", "with 2\\,SE"]
+    return tabular("llrr" + "r" * len(outputs) + "cl", head, rows)
 
 
 def study_head(m, errors, name, scatter_name, outputs):

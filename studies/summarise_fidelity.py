@@ -38,7 +38,10 @@ fidelity.csv, one row per control and factor (seeds pooled):
   X_error ((mean - reference mean) / reference mean), X_error_se (its standard error from the
   two seed scatters), within_5pct (|X_error| <= 5 % for every output the control's `outputs`
   names, by default the four headline ones), cheapest_within_5pct (the cheapest such setting of
-  its control, by cost_s).
+  its control, by cost_s), verdict (with the scatter: "within" when every judged |X_error| +
+  2 X_error_se <= 5 %, "exceeds" when some |X_error| - 2 X_error_se > 5 %, else "unresolved"),
+  exceeding and unresolved (those outputs, joined by ";"); with a limit also verdict_vs_limit
+  (the same against the limit; "no limit" when an output has none).
 
 Snakemake script (rule fidelity_table), or:
     /usr/bin/python3 studies/summarise_fidelity.py RUNS.csv ERRORS.csv ROWS.json [CONFIG.yaml]
@@ -180,6 +183,16 @@ def run_row(run, control, factor, seed, reference, first_key=None):
     return row
 
 
+def verdict(errs):
+    """The verdict on [(output, error, se)] at TOLERANCE with two standard errors: ("within" |
+    "exceeds" | "unresolved", the outputs that exceed, those unresolved)."""
+    exceeding = [x for x, e, se in errs if abs(e) - 2 * se > TOLERANCE]
+    unresolved = [x for x, e, se in errs if abs(e) - 2 * se <= TOLERANCE < abs(e) + 2 * se]
+    if exceeding:
+        return "exceeds", exceeding, unresolved
+    return ("unresolved" if unresolved else "within"), exceeding, unresolved
+
+
 def errors(runs, limit_variables=None, judged=None):
     """Per control and factor: seed means, scatter, error against the control's reference;
     for a control in limit_variables ({control: run column}), also against the limit of each
@@ -201,6 +214,7 @@ def errors(runs, limit_variables=None, judged=None):
             row[m] = g[m].mean()
         ok = True
         asked = judged.get(control, OUTPUTS)
+        judged_errs = []
         for x in ALL_OUTPUTS:
             mean, ref_mean = g[x].mean(), ref[x].mean()
             sd = g[x].std(ddof=1) if len(g) > 1 else base_scatter[x] * abs(mean)
@@ -215,11 +229,17 @@ def errors(runs, limit_variables=None, judged=None):
             )
             if x in asked:
                 ok = ok and bool(abs(err) <= TOLERANCE)
+                judged_errs.append((x, err, 0.0 if factor == reference else row[f"{x}_error_se"]))
         row["within_5pct"] = ok
+        v, exceeding, unresolved = verdict(judged_errs)
+        row["verdict"] = v
+        row["exceeding"] = ";".join(exceeding)
+        row["unresolved"] = ";".join(unresolved)
         var = limit_variables.get(control)
         if var:
             every = runs[runs["control"] == control]
             ok_lim = True
+            lim_errs, no_limit = [], False
             for x in OUTPUTS:
                 f = convergence.fit_limit(every[var], every[x])
                 lim, mean = f["limit"], g[x].mean()
@@ -234,7 +254,12 @@ def errors(runs, limit_variables=None, judged=None):
                 row[f"{x}_error_vs_limit_se"] = (math.sqrt(sd**2 / len(g) + f["limit_se"] ** 2)
                                                  / abs(lim) if lim else np.nan)
                 ok_lim = ok_lim and bool(f["converging"] and abs(err) <= TOLERANCE)
+                if f["converging"] and np.isfinite(err):
+                    lim_errs.append((x, err, row[f"{x}_error_vs_limit_se"]))
+                else:
+                    no_limit = True
             row["within_5pct_of_limit"] = ok_lim
+            row["verdict_vs_limit"] = "no limit" if no_limit else verdict(lim_errs)[0]
         rows.append(row)
     t = pd.DataFrame(rows)
     t["cheapest_within_5pct"] = False

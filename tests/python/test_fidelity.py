@@ -391,3 +391,28 @@ def test_paper_numbers_of_a_control_whose_reference_has_not_run():
     assert numbers["CompactTimeStepReferenceSetting"][0] == "--"
     assert numbers["CompactTimeStepCheapestSetting"][0] == "--"
     assert numbers["CompressTimeStepReferenceSetting"][0] != "--"
+
+
+def test_verdict_takes_the_seed_scatter_into_account():
+    sf = _fidelity_module()
+    # each setting two seeds; the reference 1.0 +- 0.001, the others off by 3 % (tight), 20 %
+    # (tight) and 8 % with a seed scatter that cannot resolve it
+    rows = []
+    for factor, off, spread in ((0.5, 0.0, 0.001), (1.0, 0.03, 0.001), (2.0, 0.20, 0.001),
+                                (4.0, 0.08, 0.15)):
+        for seed, sign in ((1, -1), (2, 1)):
+            r = {"control": "time_step", "factor": factor, "seed": seed, "reference": 0.5}
+            for x in sf.ALL_OUTPUTS:
+                r[x] = 1.0 + 0.001 * sign
+            r["broken_fraction_at_peak"] = (1.0 + off) * (1.0 + spread * sign)
+            for m in sf.MEASURES:
+                r.setdefault(m, 1.0)
+            rows.append(r)
+    t = sf.errors(pd.DataFrame(rows)).set_index("factor")
+    assert t.loc[0.5, "verdict"] == "within"  # the reference itself
+    assert t.loc[1.0, "verdict"] == "within"
+    assert t.loc[2.0, "verdict"] == "exceeds" and t.loc[2.0, "exceeding"] == "broken_fraction_at_peak"
+    assert t.loc[4.0, "verdict"] == "unresolved" and t.loc[4.0, "unresolved"] == "broken_fraction_at_peak"
+    assert not t.loc[4.0, "within_5pct"]  # the strict reading: its mean error is 8 %
+    assert sf.verdict([("a", 0.04, 0.01)])[0] == "unresolved"  # 4 % + 2 SE crosses 5 %
+    assert sf.verdict([("a", 0.04, 0.004), ("b", -0.06, 0.004)])[:2] == ("exceeds", ["b"])
