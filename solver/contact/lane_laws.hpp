@@ -6,8 +6,8 @@
 //  * BridgeLaneKernel: the paper's law, Thornton-Ning + Mindlin (paper form) + constant-torque
 //    rolling (spring) + pendular bridge, pairs touching and apart and the die
 //    (simd/paper_kernels.cpp); the punches and the step_cap regularisation run the scalar loops.
-//    The same law with rolling off, or with EPSD rolling, has the same lane form with its own
-//    rolling slot.
+//    The same law with rolling off, or with EPSD rolling, and each of them without the bridge,
+//    has the same lane form with its own slots.
 // A law without a lane form runs the scalar loop only.
 #include "contact/contact_law.hpp"
 #include "simd/dispatch.hpp"
@@ -38,13 +38,15 @@ struct BridgeLaneKernel {
 };
 
 /// The paper's law with a rolling slot of Rolling: constant torque (the spring form; its step
-/// cap runs the scalar loop), EPSD or none. Without rolling the kernels skip the rolling springs
-/// and write no moments: the same law less one slot, as the scalar law is.
-template <class Rolling>
+/// cap runs the scalar loop), EPSD or none; and a bridge slot of Bridge: the pendular bridge or
+/// none. Without rolling the kernels skip the rolling springs and write no moments, without the
+/// bridge they form, hold and add none: the same law less a slot, as the scalar law is.
+template <class Rolling, class Bridge = CapillaryPendular>
 struct PaperLaneKernel {
-  using Law = ContactLaw<NormalThorntonNing, TangentialMindlinPaper, Rolling, CapillaryPendular>;
+  using Law = ContactLaw<NormalThorntonNing, TangentialMindlinPaper, Rolling, Bridge>;
   static constexpr bool kAvailable = true;
   static constexpr bool kRolling = Rolling::kEnabled;
+  static constexpr bool kBridge = Bridge::kEnabled;
   static constexpr bool kEpsd = std::is_same_v<Rolling, RollingEpsd>;
   static constexpr simd::PaperRolling kForm =
       !kRolling ? simd::PaperRolling::kOff : kEpsd ? simd::PaperRolling::kEpsd : simd::PaperRolling::kSpring;
@@ -54,33 +56,51 @@ struct PaperLaneKernel {
     else
       return false;
   }
+  /// Whether the parameters are the wall's (the bridge's wall form); false without a bridge.
+  static bool wall_form(const typename Law::Params& pp) {
+    if constexpr (kBridge)
+      return pp.b.wall;
+    else
+      return false;
+  }
+  /// The wall bridge's exact sphere-plate form (false without a bridge).
+  static bool exact_wall(const typename Law::Params& pw) {
+    if constexpr (kBridge)
+      return pw.b.exact_wall;
+    else
+      return false;
+  }
   /// The lane form is the spring regularisation's; the step cap runs the scalar loop.
-  static bool usable(const typename Law::Params& pp) { return !step_capped(pp) && !pp.b.wall; }
+  static bool usable(const typename Law::Params& pp) { return !step_capped(pp) && !wall_form(pp); }
   /// The die's lane form (the wall's parameters).
-  static bool usable_wall(const typename Law::Params& pw) { return !step_capped(pw) && pw.b.wall; }
+  static bool usable_wall(const typename Law::Params& pw) {
+    return !step_capped(pw) && (wall_form(pw) || !kBridge);
+  }
   static simd::PaperParams params(const typename Law::Params& pp) {
-    double mu_r = 0, kappa = 0;
+    double mu_r = 0, kappa = 0, gamma_cos = 0, theta = 0, phi = 0, s_min = 0;
     if constexpr (kRolling) mu_r = pp.r.mu_r, kappa = pp.r.kappa;
+    if constexpr (kBridge) gamma_cos = pp.b.gamma_cos, theta = pp.b.theta, phi = pp.b.phi, s_min = pp.b.s_min;
     return {pp.n.e_star, pp.n.p_y, pp.n.c_y, pp.n.k_fy, pp.t.mu, pp.t.g_star, mu_r, kappa,
-            pp.b.gamma_cos, pp.b.theta, pp.b.phi, pp.b.s_min, kForm};
+            gamma_cos, theta, phi, s_min, kForm, kBridge};
   }
   /// The fields of Law::History in doubles from its start; mi = mj = -1 without rolling, mj = -1
-  /// with EPSD (one moment, mi).
+  /// with EPSD (one moment, mi), volume = s_rup = -1 without the bridge.
   static simd::PaperLayout layout() {
     using History = typename Law::History;
     static_assert(sizeof(History) % sizeof(double) == 0 && alignof(History) == alignof(double));
-    static_assert(sizeof(History) == (!kRolling ? 9 : kEpsd ? 12 : 15) * sizeof(double),
-                  "4 Thornton-Ning, 3 Mindlin, 6 rolling springs or 3 EPSD (if any), 2 bridge");
+    static_assert(sizeof(History) == ((!kRolling ? 7 : kEpsd ? 10 : 13) + (kBridge ? 2 : 0)) * sizeof(double),
+                  "4 Thornton-Ning, 3 Mindlin, 6 rolling springs or 3 EPSD (if any), 2 bridge (if any)");
     const History h{};
     const char* b = reinterpret_cast<const char*>(&h);
     auto at = [&](const void* f) { return std::ptrdiff_t((reinterpret_cast<const char*>(f) - b) / sizeof(double)); };
-    std::ptrdiff_t mi = -1, mj = -1;
+    std::ptrdiff_t mi = -1, mj = -1, volume = -1, s_rup = -1;
+    if constexpr (kBridge) volume = at(&h.b.volume), s_rup = at(&h.b.s_rup);
     if constexpr (kEpsd)
       mi = at(h.r.m.data());
     else if constexpr (kRolling)
       mi = at(h.r.mi.data()), mj = at(h.r.mj.data());
     return {std::ptrdiff_t(sizeof(History) / sizeof(double)), at(&h.n.delta_max), at(&h.n.f_max),
-            at(&h.n.r_p), at(&h.n.delta_p), at(h.t.xi.data()), mi, mj, at(&h.b.volume), at(&h.b.s_rup)};
+            at(&h.n.r_p), at(&h.n.delta_p), at(h.t.xi.data()), mi, mj, volume, s_rup};
   }
 };
 
@@ -93,5 +113,15 @@ struct BridgeLaneKernel<ContactLaw<NormalThorntonNing, TangentialMindlinPaper, R
 template <>
 struct BridgeLaneKernel<ContactLaw<NormalThorntonNing, TangentialMindlinPaper, RollingEpsd, CapillaryPendular>>
     : PaperLaneKernel<RollingEpsd> {};
+// ... and dry (no bridge): the engine runs them through the same one-sweep pass
+template <>
+struct BridgeLaneKernel<ContactLaw<NormalThorntonNing, TangentialMindlinPaper, RollingConstantTorque, BridgeOff>>
+    : PaperLaneKernel<RollingConstantTorque, BridgeOff> {};
+template <>
+struct BridgeLaneKernel<ContactLaw<NormalThorntonNing, TangentialMindlinPaper, RollingOff, BridgeOff>>
+    : PaperLaneKernel<RollingOff, BridgeOff> {};
+template <>
+struct BridgeLaneKernel<ContactLaw<NormalThorntonNing, TangentialMindlinPaper, RollingEpsd, BridgeOff>>
+    : PaperLaneKernel<RollingEpsd, BridgeOff> {};
 
 }  // namespace dem

@@ -23,14 +23,15 @@ template <class Law>
 inline void Engine<Law>::pair_pass(System& s, Real dt) {
   const Particles& p = s.p;
   const std::size_t np = list_.size();
+  // the paper's law and its variants in lanes, dry ones too: one sweep
+  if constexpr (BridgeLaneKernel<Law>::kAvailable) {
+    if (simd::lanes() && BridgeLaneKernel<Law>::usable(pp_)) {
+      gathered_ = bridge_lane_pass(s, dt);
+      return;
+    }
+  }
   if constexpr (Law::kReachesBeyondContact) {
     gathered_ = false;
-    if constexpr (BridgeLaneKernel<Law>::kAvailable) {
-      if (simd::lanes() && BridgeLaneKernel<Law>::usable(pp_)) {
-        gathered_ = bridge_lane_pass(s, dt);
-        return;
-      }
-    }
     parallel_for_dynamic(np, 1024, [&](std::size_t k) {
       if (touching(p, k))
         contact_pair(p, k, dt);
@@ -38,6 +39,7 @@ inline void Engine<Law>::pair_pass(System& s, Real dt) {
         apart_pair(p, k);
     });
   } else {
+    gathered_ = true;
     const std::size_t nthreads = std::size_t(omp_get_max_threads());
     if (touching_.size() < nthreads) touching_.resize(nthreads);
     if (deferred_.size() < nthreads) deferred_.resize(nthreads);

@@ -96,8 +96,8 @@ inline void Engine<Law>::forces(System& s, Real dt) {
   pair_pass(s, dt);  // without bridges it gathers the pair forces too
   t0 = omp_get_wtime();
   times_.pairs += t0 - t1;
-  if constexpr (Law::kReachesBeyondContact) {
-    if (!gathered_) gather(s);
+  if constexpr (Law::kReachesBeyondContact || BridgeLaneKernel<Law>::kAvailable) {
+    if (!gathered_) gather(s);  // the one-sweep passes by dynamic chunks gather after
   }
   wall_pass(s, dt);
   if constexpr (Law::kMoments) apply_moments(s, dt);

@@ -92,7 +92,7 @@ template <int W>
     if (simd::lanes() && BridgeLaneKernel<Law>::usable_wall(pw_)) {
       simd::WallLoadSums sums;
       q = simd::paper_die(cand_[W].data(), q, q1, wl.die_radius, arrays(p), BridgeLaneKernel<Law>::params(pw_),
-                          pw_.b.exact_wall, BridgeLaneKernel<Law>::layout(), reinterpret_cast<double*>(hist.data()),
+                          BridgeLaneKernel<Law>::exact_wall(pw_), BridgeLaneKernel<Law>::layout(), reinterpret_cast<double*>(hist.data()),
                           act.data(), reinterpret_cast<double*>(roll_.data()),
                           reinterpret_cast<double*>(wall_f_[W].data()), wall_touch_[W].data(), sums, dt);
       acc.axial = sums.axial;

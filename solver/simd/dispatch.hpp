@@ -121,6 +121,7 @@ struct PaperParams {
   double mu_r, kappa;                   // the rolling law (spring or EPSD)
   double gamma_cos, theta, phi, s_min;  // CapillaryPendular, particle-particle
   PaperRolling rolling = PaperRolling::kSpring;
+  bool bridge = true;  // false: no bridge slot (PaperLayout volume, s_rup = -1), nothing pulls
 };
 
 /// Where the fields of a pair's history lie, in doubles from the pair's start; stride doubles

@@ -202,6 +202,17 @@ std::size_t PaperPairs(const Touching& t, std::size_t q0, std::size_t q1, const 
       store_idx3(mj, hb + L.mj, ks, 0xFFu, S);
     }
 
+    // ContactLaw::eval without a bridge: F = -F_n n + F_t
+    if (!pp.bridge) {
+      store_idx3(hn::Neg(fn) * n + ft, st.f, ks);
+      store_idx3(cross(n, ft), st.arm, ks);
+      if (rolling) {
+        store_idx3(mi, st.mi, ks);
+        store_idx3(mj, st.mj, ks);
+      }
+      for (std::size_t l = 0; l < kN; ++l) st.active[ks[l]] = 1;
+      continue;
+    }
     // CapillaryPendular::eval: a touching pair without a bridge forms one
     const M form = hn::And(hn::Gt(delta, zero()), hn::Eq(load_idx(hb + L.volume, ks, S), zero()));
     if (any(form)) {
@@ -250,6 +261,22 @@ std::size_t PaperApart(const Index* apart, std::size_t q0, std::size_t q1, const
   const std::ptrdiff_t S = L.stride;
   double* const hb = st.hist;
   std::size_t q = q0;
+  if (!pp.bridge) {  // nothing holds apart: each pair that left contact is reset (apart_pair)
+    for (; q + kN <= q1; q += kN) {
+      const Index* ks = apart + q;
+      for (std::size_t l = 0; l < kN; ++l) {
+        std::memset(hb + S * std::ptrdiff_t(ks[l]), 0, std::size_t(S) * sizeof(double));
+        st.active[ks[l]] = 0;
+      }
+      store_idx3(zero3(), st.f, ks);
+      store_idx3(zero3(), st.arm, ks);
+      if (pp.rolling != PaperRolling::kOff) {
+        store_idx3(zero3(), st.mi, ks);
+        store_idx3(zero3(), st.mj, ks);
+      }
+    }
+    return q;
+  }
   for (; q + kN <= q1; q += kN) {
     const Index* ks = apart + q;
     HWY_ALIGN Index ia[kN], ib[kN];
@@ -323,8 +350,9 @@ std::size_t PaperDie(const Index* cand, std::size_t q0, std::size_t q1, double r
     const V delta = g.delta;
     const M touch_m = hn::Not(hn::Le(delta, splat(0)));
     const unsigned touch = bits(touch_m);
-    const V vol0 = load_idx(hb + L.volume, ci, S);
-    const unsigned bridged = bits(hn::Gt(vol0, zero())) & ~touch;
+    const bool bridge = pw.bridge;
+    const V vol0 = bridge ? load_idx(hb + L.volume, ci, S) : zero();
+    const unsigned bridged = bridge ? bits(hn::Gt(vol0, zero())) & ~touch : 0u;
     unsigned was = 0;
     for (std::size_t l = 0; l < kN; ++l) was |= unsigned(act[ci[l]] != 0) << l;
     V3 f = zero3(), arm = zero3(), mi = zero3();
@@ -354,7 +382,7 @@ std::size_t PaperDie(const Index* cand, std::size_t q0, std::size_t q1, double r
         store_idx3(mi, hb + L.mi, ci, touch, S);
       }
       // CapillaryPendular::eval, the wall form: a touching particle without a bridge forms one
-      const unsigned fb = bits(hn::Eq(vol0, zero())) & touch;
+      const unsigned fb = bridge ? bits(hn::Eq(vol0, zero())) & touch : 0u;
       for (std::size_t l = 0; l < kN; ++l) {
         if (!((fb >> l) & 1u)) continue;
         double* h = hb + S * std::ptrdiff_t(ci[l]);
@@ -366,10 +394,10 @@ std::size_t PaperDie(const Index* cand, std::size_t q0, std::size_t q1, double r
     }
     // the bridge, touching or apart (CapillaryPendular::eval; wall form)
     V fc = zero();
-    const unsigned with_bridge = touch | bridged;
-    const V vol = load_idx(hb + L.volume, ci, S), s_rup = load_idx(hb + L.s_rup, ci, S);
+    const unsigned with_bridge = bridge ? touch | bridged : 0u;
     M rupture = hn::Not(hn::FirstN(D(), kN));
     if (with_bridge != 0) {
+      const V vol = load_idx(hb + L.volume, ci, S), s_rup = load_idx(hb + L.s_rup, ci, S);
       const M live = hn::Ne(vol, zero());
       const V gap = hn::Neg(delta);
       rupture = hn::And(live, hn::Ge(gap, s_rup));
@@ -384,7 +412,10 @@ std::size_t PaperDie(const Index* cand, std::size_t q0, std::size_t q1, double r
       fc = select(hn::AndNot(rupture, live), fc_live, zero());
     }
     const M touch_v = touch_m;
-    f = select(touch_v, f + fc * n, fc * n);  // touching: ContactLaw::eval; apart: eval_separated
+    if (bridge)
+      f = select(touch_v, f + fc * n, fc * n);  // touching: ContactLaw::eval; apart: eval_separated
+    else
+      f = select(touch_v, f, zero3());  // without a bridge: -F_n n + F_t, nothing apart
     const unsigned rup = bits(rupture);
     HWY_ALIGN double fa[3 * kN], ta[3 * kN], ma[3 * kN], axial[kN], radial[kN];
     store_rows(f, fa);

@@ -12,7 +12,8 @@
 // Then the whole engine (bridge-law pair pass) on each target, 1 and 2 threads, against the
 // scalar loops alone, through contacts that form, yield, unload and open, bridges that hold
 // apart and rupture. Each test runs the paper's law and the same law with rolling off (its lane
-// form without the rolling springs) and with EPSD rolling (one moment, turned with the contact).
+// form without the rolling springs) and with EPSD rolling (one moment, turned with the contact);
+// and the three dry (no bridge).
 #include <gtest/gtest.h>
 #include <omp.h>
 
@@ -39,8 +40,13 @@ using LawNoRolling =
     dem::ContactLaw<dem::NormalThorntonNing, dem::TangentialMindlinPaper, dem::RollingOff, dem::CapillaryPendular>;
 using LawEpsd =
     dem::ContactLaw<dem::NormalThorntonNing, dem::TangentialMindlinPaper, dem::RollingEpsd, dem::CapillaryPendular>;
+template <class Rolling>
+using DryLaw = dem::ContactLaw<dem::NormalThorntonNing, dem::TangentialMindlinPaper, Rolling, dem::BridgeOff>;
 static_assert(dem::BridgeLaneKernel<Law>::kAvailable && dem::BridgeLaneKernel<LawNoRolling>::kAvailable &&
-              dem::BridgeLaneKernel<LawEpsd>::kAvailable);
+              dem::BridgeLaneKernel<LawEpsd>::kAvailable &&
+              dem::BridgeLaneKernel<DryLaw<dem::RollingConstantTorque>>::kAvailable &&
+              dem::BridgeLaneKernel<DryLaw<dem::RollingOff>>::kAvailable &&
+              dem::BridgeLaneKernel<DryLaw<dem::RollingEpsd>>::kAvailable);
 template <class L>
 constexpr bool kSprings = std::is_same_v<typename L::Rolling, dem::RollingConstantTorque>;
 
@@ -121,9 +127,12 @@ Setup<L> make_setup(std::mt19937_64& rng, int n_pairs, const typename L::Params&
       h.r.m = (r1 < 0.5 ? 0.1 : 3.0) * cap * Vec3(r2 - 0.5, r3 - 0.5, r4 - 0.5) + 1e-3 * cap * (r5 - 0.5) * dir;
     }
     const int bridge = int(u(rng) * 3);  // 0: forms; 1: held; 2: rupture gap passed
-    if (bridge > 0) {
-      h.b.volume = dem::CapillaryPendular::bridge_volume(pp.b, ra, rb, false) * (0.5 + u(rng));
-      h.b.s_rup = bridge == 1 ? dem::CapillaryPendular::rupture_gap(pp.b, h.b.volume) : -2 * delta;
+    const Real r9 = u(rng);
+    if constexpr (L::Bridge::kEnabled) {
+      if (bridge > 0) {
+        h.b.volume = dem::CapillaryPendular::bridge_volume(pp.b, ra, rb, false) * (0.5 + r9);
+        h.b.s_rup = bridge == 1 ? dem::CapillaryPendular::rupture_gap(pp.b, h.b.volume) : -2 * delta;
+      }
     }
     s.list.i.push_back(a);
     s.list.j.push_back(b);
@@ -199,14 +208,18 @@ void check(std::uint64_t seed) {
     }
     yielded += hs.n.delta_p > 0 && h0.n.delta_max == 0;
     dent += pf_scalar[k].fn == 0;
-    formed += h0.b.volume == 0 && hs.b.volume > 0;
-    ruptured += h0.b.volume > 0 && hs.b.volume == 0;
+    if constexpr (L::Bridge::kEnabled) {
+      formed += h0.b.volume == 0 && hs.b.volume > 0;
+      ruptured += h0.b.volume > 0 && hs.b.volume == 0;
+    }
     sliding += hs.t.xi.norm() < 0.999 * h0.t.xi.norm();
   }
   EXPECT_GT(yielded, 0);
   EXPECT_GT(dent, 0);
-  EXPECT_GT(formed, 0);
-  EXPECT_GT(ruptured, 0);
+  if constexpr (L::Bridge::kEnabled) {
+    EXPECT_GT(formed, 0);
+    EXPECT_GT(ruptured, 0);
+  }
   EXPECT_GT(sliding, 0);
   if constexpr (kRolling) {
     EXPECT_GT(capped, 0);
@@ -233,6 +246,16 @@ TEST(PaperLanes, EpsdRollingSameBitsAsScalarOnEveryBranch) {
   });
 }
 
+TEST(PaperLanes, DryLawsSameBitsAsScalarOnEveryBranch) {
+  for_each_lane_target([] {
+    for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+      check<DryLaw<dem::RollingConstantTorque>>(seed);
+      check<DryLaw<dem::RollingOff>>(seed);
+      check<DryLaw<dem::RollingEpsd>>(seed);
+    }
+  });
+}
+
 // ---- pairs apart: a bridge that holds, one that ruptures, a pair without one ---------------------
 
 namespace {
@@ -249,11 +272,15 @@ void check_apart(std::uint64_t seed) {
   for (int k = 0; k < kPairs; ++k) {
     const Index a = s.list.i[k], b = s.list.j[k];
     typename L::History& h = s.hist[k];
-    const int kind = int(u(rng) * 3);  // 0: held; 1: past its rupture gap; 2: no bridge
+    // 0: held; 1: past its rupture gap; 2: no bridge (a dry law: always)
+    const int kind = L::Bridge::kEnabled ? int(u(rng) * 3) : 2;
     ++kinds[kind];
-    h.b.volume = kind == 2 ? 0.0 : dem::CapillaryPendular::bridge_volume(pp.b, s.p.r[a], s.p.r[b], false);
-    h.b.s_rup = kind == 2 ? 0.0 : dem::CapillaryPendular::rupture_gap(pp.b, h.b.volume);
-    const Real gap = kind == 0 ? h.b.s_rup * u(rng) : kind == 1 ? h.b.s_rup * (1 + u(rng)) : 1e-6 * u(rng);
+    Real s_rup = 0;
+    if constexpr (L::Bridge::kEnabled) {
+      h.b.volume = kind == 2 ? 0.0 : dem::CapillaryPendular::bridge_volume(pp.b, s.p.r[a], s.p.r[b], false);
+      h.b.s_rup = s_rup = kind == 2 ? 0.0 : dem::CapillaryPendular::rupture_gap(pp.b, h.b.volume);
+    }
+    const Real gap = kind == 0 ? s_rup * u(rng) : kind == 1 ? s_rup * (1 + u(rng)) : 1e-6 * u(rng);
     const Vec3 dir = (s.p.x[b] - s.p.x[a]).normalized();
     s.p.x[b] = s.p.x[a] + (s.p.r[a] + s.p.r[b] + gap) * dir;
   }
@@ -299,7 +326,9 @@ void check_apart(std::uint64_t seed) {
         << "pair " << k << ": F " << f[k].transpose() << " vs " << f_scalar[k].transpose();
     for (const Vec3* z : {&arm[k], &mi[k], &mj[k]}) EXPECT_TRUE(same_bits(z->data(), Vec3::Zero().eval().data(), sizeof(Vec3)));
   }
-  EXPECT_GT(kinds[0] * kinds[1] * kinds[2], 0) << "every kind of apart pair";
+  if constexpr (L::Bridge::kEnabled) {
+    EXPECT_GT(kinds[0] * kinds[1] * kinds[2], 0) << "every kind of apart pair";
+  }
 }
 
 }  // namespace
@@ -310,6 +339,8 @@ TEST(PaperLanes, ApartPairsSameBitsAsScalar) {
       check_apart<Law>(seed);
       check_apart<LawNoRolling>(seed);
       check_apart<LawEpsd>(seed);
+      check_apart<DryLaw<dem::RollingConstantTorque>>(seed);
+      check_apart<DryLaw<dem::RollingEpsd>>(seed);
     }
   });
 }
@@ -382,7 +413,8 @@ dem::System run_engine(int threads, int steps, Real spacing, bool exact_wall = f
   ws.exact_wall_bridge = exact_wall;
   ws.mu = 0.2;
   const auto pw = L::make(ws);
-  const Real reach = dem::CapillaryPendular::reach(pp.b, pw.b, 28e-6);
+  Real reach = 0;
+  if constexpr (L::Bridge::kEnabled) reach = dem::CapillaryPendular::reach(pp.b, pw.b, 28e-6);
   dem::Engine<L> eng(pp, pw, 12.5e-6, reach);
   const Real dt = 1.0e-8;
   eng.prime(s, dt);
@@ -429,6 +461,12 @@ TEST(PaperLanes, WithoutRollingEnginePairPassSameBitsAsScalarLoop) { check_engin
 
 TEST(PaperLanes, EpsdRollingEnginePairPassSameBitsAsScalarLoop) { check_engine_pairs<LawEpsd>(); }
 
+TEST(PaperLanes, DryLawsEnginePairPassSameBitsAsScalarLoop) {
+  check_engine_pairs<DryLaw<dem::RollingConstantTorque>>();
+  check_engine_pairs<DryLaw<dem::RollingOff>>();
+  check_engine_pairs<DryLaw<dem::RollingEpsd>>();
+}
+
 namespace {
 
 template <class L>
@@ -461,3 +499,8 @@ TEST(PaperLanes, EngineDieSameBitsAsScalarLoopWithOneAndTwoThreads) { check_engi
 TEST(PaperLanes, WithoutRollingEngineDieSameBitsAsScalarLoop) { check_engine_die<LawNoRolling>(); }
 
 TEST(PaperLanes, EpsdRollingEngineDieSameBitsAsScalarLoop) { check_engine_die<LawEpsd>(); }
+
+TEST(PaperLanes, DryLawsEngineDieSameBitsAsScalarLoop) {
+  check_engine_die<DryLaw<dem::RollingConstantTorque>>();
+  check_engine_die<DryLaw<dem::RollingOff>>();
+}
