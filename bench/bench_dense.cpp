@@ -77,20 +77,20 @@ namespace {
 
 // The paper's full contact physics on the same packing, with its rolling law (constant_torque)
 // or another (--rolling).
-std::string paper_physics_text(const std::string& rolling) {
+std::string paper_physics_text(const std::string& rolling, bool dry) {
   const std::string roll =
       rolling == "off" ? "rolling: \"off\"" : fmt::format("rolling: {}, rolling_friction: 0.2", rolling);
   return fmt::format(R"(contact: {{normal: thornton_ning, yield_pressure: 300.0e6, tangential: mindlin_deresiewicz,
           friction_particle: 0.3, friction_wall: 0.1, {}}}
-capillary: {{model: pendular, surface_tension: 0.073, liquid_content: 0.05}}
-)",
-                     roll);
+{})",
+                     roll, dry ? "" : "capillary: {model: pendular, surface_tension: 0.073, liquid_content: 0.05}\n");
 }
 
 std::string scene_text(const std::string& packing, const std::string& tangential,
-                       bool paper_physics = false, const std::string& rolling = "constant_torque") {
+                       bool paper_physics = false, const std::string& rolling = "constant_torque",
+                       bool dry = false) {
   std::string contact =
-      paper_physics ? paper_physics_text(rolling)
+      paper_physics ? paper_physics_text(rolling, dry)
                     : fmt::format("contact: {{normal: hertz, tangential: {}, restitution: 0.5, "
                                   "friction_particle: 0.3, friction_wall: 0.1}}\n",
                                   tangential);
@@ -162,6 +162,7 @@ int main(int argc, char** argv) {
   bool full_only = false, paper_only = false;
   std::string tangential = "mindlin_deresiewicz";
   std::string rolling = "constant_torque";
+  bool dry = false;
   app.add_option("--packing", packing, "id x y z d file");
   app.add_option("--warmup", warm, "untimed steps");
   app.add_option("--steps", steps, "timed steps");
@@ -175,6 +176,7 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"mindlin_deresiewicz", "mindlin_incremental", "off"}));
   app.add_option("--rolling", rolling, "rolling law of the paper physics rows")
       ->check(CLI::IsMember({"constant_torque", "epsd", "off"}));
+  app.add_flag("--dry", dry, "paper physics rows without the liquid bridges");
   CLI11_PARSE(app, argc, argv);
   if (!std::filesystem::exists(packing)) {
     fmt::print(stderr, "packing file {} not found (--packing)\n", packing);
@@ -187,7 +189,7 @@ int main(int argc, char** argv) {
   fmt::print("{:<34} {:>7} {:>14} {:>8} {:>8} {:>8} {:>8} {:>7} {:>7} {:>7}\n", "build", "threads",
              "particle-st/s", "neigh%", "pairs%", "gath+w%", "integ%", "Z", "builds", "pairs/N");
   const dem::Scene paper = dem::parse_scene(
-      scene_text(std::filesystem::absolute(packing).string(), "", true, rolling), "bench-paper");
+      scene_text(std::filesystem::absolute(packing).string(), "", true, rolling, dry), "bench-paper");
   for (Row row : {Row::kFull, Row::kLean, Row::kPaper}) {
     if (row != Row::kFull && full_only) continue;
     if (row != Row::kPaper && paper_only) continue;
@@ -201,8 +203,9 @@ int main(int argc, char** argv) {
       }
       const double tot = best.t.total();
       fmt::print("{:<34} {:>7} {:>14.4g} {:>8.1f} {:>8.1f} {:>8.1f} {:>8.1f} {:>7.2f} {:>7} {:>7.2f}\n",
-                 row == Row::kPaper ? (rolling == "constant_torque" ? std::string("paper physics (TN+MD+rolling+cap.)")
-                                                      : fmt::format("paper physics, rolling {}", rolling))
+                 row == Row::kPaper ? (rolling == "constant_torque" && !dry
+                                    ? std::string("paper physics (TN+MD+rolling+cap.)")
+                                    : fmt::format("paper physics, rolling {}{}", rolling, dry ? ", dry" : ""))
                  : lean             ? std::string("lean Hertz-Mindlin (no slots)")
                                     : std::string("full build (std::visit, Off slots)"),
                  th,
