@@ -163,10 +163,12 @@ rule paper_ablation_table:
 
 
 # The reproduced-vs-reported table and its numbers, from tables/reported.csv (rule reported_table,
-# studies/reported.smk).
+# studies/reported.smk), and the rolling law's committed reading at the paper's scale
+# (docs/figures/rolling_at_scale.csv: studies/overlays/rolling_at_scale.yaml's runs).
 rule paper_reported_table:
     input:
         reported=f"{RESULTS}/{{profile}}/tables/reported.csv",
+        rolling="docs/figures/rolling_at_scale.csv",
     output:
         table=f"{RESULTS}/{{profile}}/paper/generated/table_reported.tex",
         numbers=f"{RESULTS}/{{profile}}/paper/generated/reported_numbers.tex",

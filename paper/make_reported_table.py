@@ -8,12 +8,15 @@
                          are neither (one seed, not comparable, not tested); the scatter's source;
                          the published values the text quotes (studies/published.py: Table 2's
                          die and bore, case 1's force and pressure, and the force over the die
-                         and over the bore).
+                         and over the bore); with ROLLING.csv (docs/figures/rolling_at_scale.csv,
+                         the rolling law's reading at the paper's scale, seed 1) per case and
+                         rolling law RollingAtScale<Law>Case<N>PcMPa, ...ChangePct (against the
+                         paper's constant torque), ...VsTableTwoPct and ...StageAChangePct.
 
 Numbers are printed as paper/make_tables.py prints them (fmt: 3 significant figures).
 
 Snakemake script (rule paper_reported_table), or:
-    /usr/bin/python3 paper/make_reported_table.py OUTDIR REPORTED.csv
+    /usr/bin/python3 paper/make_reported_table.py OUTDIR REPORTED.csv [ROLLING.csv]
 """
 import math
 import re
@@ -128,11 +131,42 @@ def numbers(reported):
     return m
 
 
-def build(outdir, reported_csv):
+ROLLING_COLUMNS = ("case", "rolling", "consolidation_pressure_pa", "pressure_at_stage_a_pa")
+ROLLING_NAMES = {"constant_torque": "ConstantTorque", "epsd": "Epsd", "off": "Off"}
+CASE_WORDS = {1: "One", 2: "Two", 3: "Three"}
+
+
+def rolling_numbers(m, rolling):
+    """The rolling law's reading at scale: p_c per case and law, its change against the paper's
+    constant torque of the same case, against Table 2, and the change of stage A's pressure."""
+    paper = rolling[rolling["rolling"] == "constant_torque"].set_index("case")
+    for _, r in rolling.iterrows():
+        case, law = int(r["case"]), str(r["rolling"])
+        if law not in ROLLING_NAMES:
+            raise ValueError(f"rolling_at_scale: rolling {law!r} is not one of {sorted(ROLLING_NAMES)}")
+        if case not in CASE_WORDS:
+            raise ValueError(f"rolling_at_scale: case {case} is not one of {sorted(CASE_WORDS)}")
+        name = f"RollingAtScale{ROLLING_NAMES[law]}Case{CASE_WORDS[case]}"
+        pc = float(r["consolidation_pressure_pa"])
+        m.add(f"{name}PcMPa", fmt(pc / 1e6), f"case {case}, rolling {law}, seed 1, 20 mean diameters")
+        if case in paper.index and law != "constant_torque":
+            ref = float(paper.loc[case, "consolidation_pressure_pa"])
+            m.add(f"{name}ChangePct", f"{100 * (pc / ref - 1):+.0f}", "against the constant torque")
+            pa, pa_ref = float(r["pressure_at_stage_a_pa"]), float(paper.loc[case, "pressure_at_stage_a_pa"])
+            m.add(f"{name}StageAChangePct", f"{100 * (pa / pa_ref - 1):+.0f}")
+        pub = published.TABLE2.get(str(case))
+        if pub:
+            m.add(f"{name}VsTableTwoPct", f"{100 * (pc / pub['pressure_pa'] - 1):+.0f}",
+                  f"against Table 2's {pub['pressure_pa'] / 1e6:.2f} MPa")
+
+
+def build(outdir, reported_csv, rolling_csv=None):
     reported = read(reported_csv, REPORTED_COLUMNS, "reproduced-vs-reported (reported.csv)")
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
     m = numbers(reported)
+    if rolling_csv:
+        rolling_numbers(m, read(rolling_csv, ROLLING_COLUMNS, "the rolling law at scale (rolling_at_scale.csv)"))
     text = m.text("Reproduced vs reported, read from reported.csv.")
     write_files(outdir, {
         "table_reported.tex": table(reported),
@@ -143,7 +177,7 @@ def build(outdir, reported_csv):
 
 
 def main(argv):
-    if len(argv) != 2:
+    if len(argv) not in (2, 3):
         sys.exit(__doc__)
     try:
         build(*argv)
@@ -155,7 +189,7 @@ def main(argv):
 
 def run_from_snakemake(sm):
     with open(sm.log[0], "w") as log:
-        m = build(Path(sm.output.table).parent, sm.input.reported)
+        m = build(Path(sm.output.table).parent, sm.input.reported, sm.input.get("rolling"))
         for name, (value, _) in m.items.items():
             log.write(f"{name} = {value}\n")
 

@@ -195,3 +195,34 @@ def test_latex_table_and_numbers(tmp_path):
     assert int(macros["ReportedAgree"]) == agree
     assert macros["PublishedCaseOneForceOverDieMPa"] == "32.6"
     assert macros["PublishedCaseOneForceOverBoreMPa"] == "31.6"
+
+
+def test_rolling_reading_at_scale_numbers(tmp_path):
+    proc, out = run(write_inputs(tmp_path))
+    assert proc.returncode == 0, proc.stderr
+    rolling = tmp_path / "rolling.csv"
+    pd.DataFrame([
+        {"case": 1, "rolling": "constant_torque", "consolidation_pressure_pa": 34.0e6,
+         "pressure_at_stage_a_pa": 0.8e6},
+        {"case": 1, "rolling": "off", "consolidation_pressure_pa": 25.5e6,
+         "pressure_at_stage_a_pa": 0.02e6},
+        {"case": 3, "rolling": "off", "consolidation_pressure_pa": 13.0e6,
+         "pressure_at_stage_a_pa": 0.02e6},
+    ]).to_csv(rolling, index=False)
+    gen = tmp_path / "generated"
+    proc = subprocess.run([sys.executable, str(TEX), str(gen), str(out), str(rolling)],
+                          capture_output=True, text=True, timeout=120, env=tool_env())
+    assert proc.returncode == 0, proc.stderr
+    macros = dict(re.findall(r"^\\newcommand\{\\(\w+)\}\{(.*?)\}", (gen / "reported_numbers.tex")
+                             .read_text(), re.M))
+    assert macros["RollingAtScaleOffCaseOnePcMPa"] == "25.5"
+    assert macros["RollingAtScaleOffCaseOneChangePct"] == "-25"  # 25.5 / 34.0 - 1
+    assert macros["RollingAtScaleOffCaseOneStageAChangePct"] == "-98"
+    assert macros["RollingAtScaleOffCaseOneVsTableTwoPct"] == "-19"  # 25.5 / 31.60 - 1
+    assert macros["RollingAtScaleOffCaseThreeVsTableTwoPct"] == "-18"  # 13.0 / 15.77 - 1
+    assert "RollingAtScaleOffCaseThreeChangePct" not in macros  # no constant torque of case 3
+    # a law it does not know is named
+    pd.read_csv(rolling).assign(rolling="spring").to_csv(rolling, index=False)
+    proc = subprocess.run([sys.executable, str(TEX), str(gen), str(out), str(rolling)],
+                          capture_output=True, text=True, timeout=120, env=tool_env())
+    assert proc.returncode != 0 and "spring" in proc.stderr
