@@ -76,21 +76,25 @@ struct dem::LaneKernel<LeanHertzMindlin>
 namespace {
 
 // The paper's full contact physics on the same packing, with its rolling law (constant_torque)
-// or another (--rolling).
-std::string paper_physics_text(const std::string& rolling, bool dry) {
+// or another (--rolling), its normal law (thornton_ning) or Hertz with Tsuji damping for e = 0.5
+// (--normal).
+std::string paper_physics_text(const std::string& rolling, bool dry, const std::string& normal) {
   const std::string roll =
       rolling == "off" ? "rolling: \"off\"" : fmt::format("rolling: {}, rolling_friction: 0.2", rolling);
-  return fmt::format(R"(contact: {{normal: thornton_ning, yield_pressure: 300.0e6, tangential: mindlin_deresiewicz,
+  const std::string norm =
+      normal == "hertz" ? "normal: hertz, restitution: 0.5" : "normal: thornton_ning, yield_pressure: 300.0e6";
+  return fmt::format(R"(contact: {{{}, tangential: mindlin_deresiewicz,
           friction_particle: 0.3, friction_wall: 0.1, {}}}
 {})",
-                     roll, dry ? "" : "capillary: {model: pendular, surface_tension: 0.073, liquid_content: 0.05}\n");
+                     norm, roll,
+                     dry ? "" : "capillary: {model: pendular, surface_tension: 0.073, liquid_content: 0.05}\n");
 }
 
 std::string scene_text(const std::string& packing, const std::string& tangential,
                        bool paper_physics = false, const std::string& rolling = "constant_torque",
-                       bool dry = false) {
+                       bool dry = false, const std::string& normal = "thornton_ning") {
   std::string contact =
-      paper_physics ? paper_physics_text(rolling, dry)
+      paper_physics ? paper_physics_text(rolling, dry, normal)
                     : fmt::format("contact: {{normal: hertz, tangential: {}, restitution: 0.5, "
                                   "friction_particle: 0.3, friction_wall: 0.1}}\n",
                                   tangential);
@@ -163,6 +167,7 @@ int main(int argc, char** argv) {
   std::string tangential = "mindlin_deresiewicz";
   std::string rolling = "constant_torque";
   bool dry = false;
+  std::string normal = "thornton_ning";
   app.add_option("--packing", packing, "id x y z d file");
   app.add_option("--warmup", warm, "untimed steps");
   app.add_option("--steps", steps, "timed steps");
@@ -177,6 +182,8 @@ int main(int argc, char** argv) {
   app.add_option("--rolling", rolling, "rolling law of the paper physics rows")
       ->check(CLI::IsMember({"constant_torque", "epsd", "off"}));
   app.add_flag("--dry", dry, "paper physics rows without the liquid bridges");
+  app.add_option("--normal", normal, "normal law of the paper physics rows (hertz: Tsuji damping for e = 0.5)")
+      ->check(CLI::IsMember({"thornton_ning", "hertz"}));
   CLI11_PARSE(app, argc, argv);
   if (!std::filesystem::exists(packing)) {
     fmt::print(stderr, "packing file {} not found (--packing)\n", packing);
@@ -189,7 +196,7 @@ int main(int argc, char** argv) {
   fmt::print("{:<34} {:>7} {:>14} {:>8} {:>8} {:>8} {:>8} {:>7} {:>7} {:>7}\n", "build", "threads",
              "particle-st/s", "neigh%", "pairs%", "gath+w%", "integ%", "Z", "builds", "pairs/N");
   const dem::Scene paper = dem::parse_scene(
-      scene_text(std::filesystem::absolute(packing).string(), "", true, rolling, dry), "bench-paper");
+      scene_text(std::filesystem::absolute(packing).string(), "", true, rolling, dry, normal), "bench-paper");
   for (Row row : {Row::kFull, Row::kLean, Row::kPaper}) {
     if (row != Row::kFull && full_only) continue;
     if (row != Row::kPaper && paper_only) continue;
@@ -203,9 +210,10 @@ int main(int argc, char** argv) {
       }
       const double tot = best.t.total();
       fmt::print("{:<34} {:>7} {:>14.4g} {:>8.1f} {:>8.1f} {:>8.1f} {:>8.1f} {:>7.2f} {:>7} {:>7.2f}\n",
-                 row == Row::kPaper ? (rolling == "constant_torque" && !dry
+                 row == Row::kPaper ? (rolling == "constant_torque" && !dry && normal == "thornton_ning"
                                     ? std::string("paper physics (TN+MD+rolling+cap.)")
-                                    : fmt::format("paper physics, rolling {}{}", rolling, dry ? ", dry" : ""))
+                                    : fmt::format("paper physics, {}rolling {}{}", normal == "hertz" ? "Hertz, " : "",
+                                                  rolling, dry ? ", dry" : ""))
                  : lean             ? std::string("lean Hertz-Mindlin (no slots)")
                                     : std::string("full build (std::visit, Off slots)"),
                  th,

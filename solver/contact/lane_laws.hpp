@@ -1,5 +1,5 @@
 #pragma once
-// Which contact laws have a lane form. Two do, each the scalar law's operations in the scalar
+// Which contact laws have a lane form. Two forms, each the scalar law's operations in the scalar
 // order with branches as selects, checked bit for bit against the scalar law on every branch
 // and every target (tests/cpp/test_lanes.cpp, test_paper_lanes.cpp):
 //  * LaneKernel: Hertz + Mindlin (paper form), pairs and die (simd/kernels.cpp);
@@ -7,7 +7,8 @@
 //    rolling (spring) + pendular bridge, pairs touching and apart and the die
 //    (simd/paper_kernels.cpp); the punches and the step_cap regularisation run the scalar loops.
 //    The same law with rolling off, or with EPSD rolling, and each of them without the bridge,
-//    has the same lane form with its own slots.
+//    has the same lane form with its own slots; so has each with the Hertz normal (Tsuji's
+//    dashpot) instead of Thornton-Ning, but Hertz + Mindlin alone, which is LaneKernel's.
 // A law without a lane form runs the scalar loop only.
 #include "contact/contact_law.hpp"
 #include "simd/dispatch.hpp"
@@ -38,13 +39,16 @@ struct BridgeLaneKernel {
 };
 
 /// The paper's law with a rolling slot of Rolling: constant torque (the spring form; its step
-/// cap runs the scalar loop), EPSD or none; and a bridge slot of Bridge: the pendular bridge or
-/// none. Without rolling the kernels skip the rolling springs and write no moments, without the
-/// bridge they form, hold and add none: the same law less a slot, as the scalar law is.
-template <class Rolling, class Bridge = CapillaryPendular>
+/// cap runs the scalar loop), EPSD or none; a bridge slot of Bridge: the pendular bridge or
+/// none; and a normal slot of Normal: Thornton-Ning or Hertz. Without rolling the kernels skip
+/// the rolling springs and write no moments, without the bridge they form, hold and add none,
+/// with Hertz they keep no normal history: the same law less a slot, as the scalar law is.
+template <class Rolling, class Bridge = CapillaryPendular, class Normal = NormalThorntonNing>
 struct PaperLaneKernel {
-  using Law = ContactLaw<NormalThorntonNing, TangentialMindlinPaper, Rolling, Bridge>;
+  using Law = ContactLaw<Normal, TangentialMindlinPaper, Rolling, Bridge>;
   static constexpr bool kAvailable = true;
+  static constexpr bool kHertz = std::is_same_v<Normal, NormalHertz>;
+  static_assert(kHertz || std::is_same_v<Normal, NormalThorntonNing>);
   static constexpr bool kRolling = Rolling::kEnabled;
   static constexpr bool kBridge = Bridge::kEnabled;
   static constexpr bool kEpsd = std::is_same_v<Rolling, RollingEpsd>;
@@ -80,27 +84,35 @@ struct PaperLaneKernel {
     double mu_r = 0, kappa = 0, gamma_cos = 0, theta = 0, phi = 0, s_min = 0;
     if constexpr (kRolling) mu_r = pp.r.mu_r, kappa = pp.r.kappa;
     if constexpr (kBridge) gamma_cos = pp.b.gamma_cos, theta = pp.b.theta, phi = pp.b.phi, s_min = pp.b.s_min;
-    return {pp.n.e_star, pp.n.p_y, pp.n.c_y, pp.n.k_fy, pp.t.mu, pp.t.g_star, mu_r, kappa,
-            gamma_cos, theta, phi, s_min, kForm, kBridge};
+    if constexpr (kHertz)
+      return {pp.n.e_star, 0, 0, 0, pp.t.mu, pp.t.g_star, mu_r, kappa, gamma_cos, theta, phi, s_min,
+              kForm, kBridge, simd::PaperNormal::kHertz, pp.n.beta};
+    else
+      return {pp.n.e_star, pp.n.p_y, pp.n.c_y, pp.n.k_fy, pp.t.mu, pp.t.g_star, mu_r, kappa,
+              gamma_cos, theta, phi, s_min, kForm, kBridge, simd::PaperNormal::kThorntonNing, 0};
   }
-  /// The fields of Law::History in doubles from its start; mi = mj = -1 without rolling, mj = -1
-  /// with EPSD (one moment, mi), volume = s_rup = -1 without the bridge.
+  /// The fields of Law::History in doubles from its start; delta_max = f_max = r_p = delta_p = -1
+  /// with Hertz, mi = mj = -1 without rolling, mj = -1 with EPSD (one moment, mi), volume = s_rup
+  /// = -1 without the bridge.
   static simd::PaperLayout layout() {
     using History = typename Law::History;
     static_assert(sizeof(History) % sizeof(double) == 0 && alignof(History) == alignof(double));
-    static_assert(sizeof(History) == ((!kRolling ? 7 : kEpsd ? 10 : 13) + (kBridge ? 2 : 0)) * sizeof(double),
-                  "4 Thornton-Ning, 3 Mindlin, 6 rolling springs or 3 EPSD (if any), 2 bridge (if any)");
+    static_assert(sizeof(History) ==
+                      ((kHertz ? 0 : 4) + 3 + (!kRolling ? 0 : kEpsd ? 3 : 6) + (kBridge ? 2 : 0)) * sizeof(double),
+                  "4 Thornton-Ning (if any), 3 Mindlin, 6 rolling springs or 3 EPSD (if any), 2 bridge (if any)");
     const History h{};
     const char* b = reinterpret_cast<const char*>(&h);
     auto at = [&](const void* f) { return std::ptrdiff_t((reinterpret_cast<const char*>(f) - b) / sizeof(double)); };
-    std::ptrdiff_t mi = -1, mj = -1, volume = -1, s_rup = -1;
+    std::ptrdiff_t delta_max = -1, f_max = -1, r_p = -1, delta_p = -1, mi = -1, mj = -1, volume = -1, s_rup = -1;
+    if constexpr (!kHertz) delta_max = at(&h.n.delta_max), f_max = at(&h.n.f_max), r_p = at(&h.n.r_p),
+                           delta_p = at(&h.n.delta_p);
     if constexpr (kBridge) volume = at(&h.b.volume), s_rup = at(&h.b.s_rup);
     if constexpr (kEpsd)
       mi = at(h.r.m.data());
     else if constexpr (kRolling)
       mi = at(h.r.mi.data()), mj = at(h.r.mj.data());
-    return {std::ptrdiff_t(sizeof(History) / sizeof(double)), at(&h.n.delta_max), at(&h.n.f_max),
-            at(&h.n.r_p), at(&h.n.delta_p), at(h.t.xi.data()), mi, mj, volume, s_rup};
+    return {std::ptrdiff_t(sizeof(History) / sizeof(double)), delta_max, f_max, r_p, delta_p,
+            at(h.t.xi.data()), mi, mj, volume, s_rup};
   }
 };
 
@@ -123,5 +135,21 @@ struct BridgeLaneKernel<ContactLaw<NormalThorntonNing, TangentialMindlinPaper, R
 template <>
 struct BridgeLaneKernel<ContactLaw<NormalThorntonNing, TangentialMindlinPaper, RollingEpsd, BridgeOff>>
     : PaperLaneKernel<RollingEpsd, BridgeOff> {};
+// ... and with the Hertz normal (Hertz + Mindlin alone, dry and without rolling, is LaneKernel's)
+template <>
+struct BridgeLaneKernel<ContactLaw<NormalHertz, TangentialMindlinPaper, RollingConstantTorque, CapillaryPendular>>
+    : PaperLaneKernel<RollingConstantTorque, CapillaryPendular, NormalHertz> {};
+template <>
+struct BridgeLaneKernel<ContactLaw<NormalHertz, TangentialMindlinPaper, RollingOff, CapillaryPendular>>
+    : PaperLaneKernel<RollingOff, CapillaryPendular, NormalHertz> {};
+template <>
+struct BridgeLaneKernel<ContactLaw<NormalHertz, TangentialMindlinPaper, RollingEpsd, CapillaryPendular>>
+    : PaperLaneKernel<RollingEpsd, CapillaryPendular, NormalHertz> {};
+template <>
+struct BridgeLaneKernel<ContactLaw<NormalHertz, TangentialMindlinPaper, RollingConstantTorque, BridgeOff>>
+    : PaperLaneKernel<RollingConstantTorque, BridgeOff, NormalHertz> {};
+template <>
+struct BridgeLaneKernel<ContactLaw<NormalHertz, TangentialMindlinPaper, RollingEpsd, BridgeOff>>
+    : PaperLaneKernel<RollingEpsd, BridgeOff, NormalHertz> {};
 
 }  // namespace dem

@@ -145,7 +145,7 @@ inline bool Engine<Law>::bridge_lane_pass(System& s, Real dt) {
   const simd::PaperLayout layout = BridgeLaneKernel<Law>::layout();
   const simd::PaperState ps{reinterpret_cast<double*>(hist_.data()), reinterpret_cast<double*>(fpair_.data()),
                             reinterpret_cast<double*>(arm_.data()), reinterpret_cast<double*>(mi_.data()),
-                            reinterpret_cast<double*>(mj_.data()), active_.data()};
+                            reinterpret_cast<double*>(mj_.data()), active_.data(), list_.m_star.data()};
   // the pairs that acted last step, against the listed ones, choose the split
   std::size_t acted = 0;
   for (std::size_t u = 0; u < nthreads; ++u) acted += acting_[u], acting_[u] = 0;

@@ -112,28 +112,37 @@ std::size_t hertz_mindlin_die(const Index* cand, std::size_t q0, std::size_t q1,
 /// form (a spring per side, PaperLayout mi and mj) or RollingEpsd (one moment, PaperLayout mi).
 enum class PaperRolling { kOff, kSpring, kEpsd };
 
+/// The normal slot of a law the paper kernels run: NormalThorntonNing (its history: PaperLayout
+/// delta_max, f_max, r_p, delta_p) or NormalHertz (no history; its dashpot reads m* per pair,
+/// PaperState::m_star, and 1 / inv_m at the die).
+enum class PaperNormal { kThorntonNing, kHertz };
+
 /// The paper's law between particles (Thornton-Ning, Mindlin in the paper's form, constant-torque
 /// rolling with its spring, pendular bridge) as the lane kernels read it; the same law with
-/// another rolling slot (EPSD or none).
+/// another rolling slot (EPSD or none), without the bridge, or with the Hertz normal.
 struct PaperParams {
-  double e_star, p_y, c_y, k_fy;        // NormalThorntonNing
+  double e_star, p_y, c_y, k_fy;        // NormalThorntonNing (e_star: NormalHertz's too)
   double mu, g_star;                    // TangentialMindlinPaper
   double mu_r, kappa;                   // the rolling law (spring or EPSD)
   double gamma_cos, theta, phi, s_min;  // CapillaryPendular, particle-particle
   PaperRolling rolling = PaperRolling::kSpring;
   bool bridge = true;  // false: no bridge slot (PaperLayout volume, s_rup = -1), nothing pulls
+  PaperNormal normal = PaperNormal::kThorntonNing;
+  double beta = 0;  // NormalHertz's damping factor
 };
 
 /// Where the fields of a pair's history lie, in doubles from the pair's start; stride doubles
 /// a pair. The engine takes them from the law's History, so the kernels need not know it.
 /// Without rolling (PaperParams::rolling) mi = mj = -1 and PaperState's mi and mj and paper_die's
-/// roll are neither read nor written; with EPSD mi is its one moment and mj = -1.
+/// roll are neither read nor written; with EPSD mi is its one moment and mj = -1. With the Hertz
+/// normal delta_max = f_max = r_p = delta_p = -1.
 struct PaperLayout {
   std::ptrdiff_t stride, delta_max, f_max, r_p, delta_p, xi, mi, mj, volume, s_rup;
 };
 
 /// The per-pair state of the paper's law: the histories, the pair force on i, its lever arm,
-/// the rolling moments on i and j, and the contact flag.
+/// the rolling moments on i and j, and the contact flag; m_star, the pair list's effective
+/// masses, read by the Hertz normal only.
 struct PaperState {
   double* hist;
   double* f;
@@ -141,6 +150,7 @@ struct PaperState {
   double* mi;
   double* mj;
   std::uint8_t* active;
+  const double* m_star = nullptr;
 };
 
 /// The first sweep of a law with bridges over the listed pairs [k0, k1): appends the touching

@@ -1,6 +1,7 @@
 // The lane form of the paper's law between particles — Thornton & Ning normal, Mindlin in the
 // paper's form, constant-torque rolling with its spring, pendular bridge — and the first sweep
-// of laws with bridges; compiled per x86-64 target like simd/kernels.cpp, whose rules it keeps:
+// of laws with bridges; the same law with the Hertz normal (NormalHertz::eval) instead, another
+// rolling slot or no bridge; compiled per x86-64 target like simd/kernels.cpp, whose rules it keeps:
 // each lane does the scalar law's IEEE operations in the scalar order (NormalThorntonNing::eval,
 // TangentialMindlinPaper::eval, RollingConstantTorque::eval, CapillaryPendular::eval and
 // ContactLaw::eval's composition), each branch computed on both sides and selected. The two
@@ -130,6 +131,16 @@ HWY_INLINE ThorntonNing thornton_ning(V delta, V r_star, V dm, V rp_old, V dp_ol
           dp_v, virgin};
 }
 
+/// NormalHertz::eval, per lane: the contact radius and F_n = max(F_e + F_d, 0) with the Tsuji
+/// dashpot on the pair's m*.
+HWY_INLINE void hertz_normal(V delta, V r_star, V m_star, V vn, const PaperParams& pp, V& fn, V& a) {
+  const V e_star = splat(pp.e_star);
+  a = sqrt(r_star * delta);
+  const V fe = splat(4.0 / 3.0) * e_star * a * delta;
+  const V fd = splat(1.8257418583505538) * splat(pp.beta) * sqrt(splat(2.0) * e_star * a * m_star) * vn;
+  fn = max(fe + fd, splat(0));
+}
+
 /// The history of the lanes in mask that loaded on their virgin curve: delta_max, F_max, R_p,
 /// delta_p.
 HWY_INLINE void store_thornton_ning(const ThorntonNing& tn, V delta, double* hb, const Index* id, const PaperLayout& L,
@@ -147,6 +158,7 @@ std::size_t PaperPairs(const Touching& t, std::size_t q0, std::size_t q1, const 
   const std::ptrdiff_t S = L.stride;
   const bool rolling = pp.rolling != PaperRolling::kOff;  // without it no moments are written
   const bool epsd = pp.rolling == PaperRolling::kEpsd;
+  const bool hertz = pp.normal == PaperNormal::kHertz;
   double* const hb = st.hist;
   const V e_star = splat(pp.e_star);
   std::size_t q = q0;
@@ -175,12 +187,17 @@ std::size_t PaperPairs(const Touching& t, std::size_t q0, std::size_t q1, const 
     const V vn = dot(vc, n);
     const V3 vt = vc - vn * n;
 
-    // NormalThorntonNing::eval
-    const ThorntonNing tn = thornton_ning(delta, r_star, load_idx(hb + L.delta_max, ks, S),
-                                          load_idx(hb + L.r_p, ks, S), load_idx(hb + L.delta_p, ks, S), pp,
-                                          hn::FirstN(D(), kN));
-    const V fn = tn.fn, a = tn.a;
-    store_thornton_ning(tn, delta, hb, ks, L, bits(tn.virgin));
+    // NormalThorntonNing::eval, or NormalHertz::eval
+    V fn, a;
+    if (hertz) {
+      hertz_normal(delta, r_star, load_idx(st.m_star, ks), vn, pp, fn, a);
+    } else {
+      const ThorntonNing tn = thornton_ning(delta, r_star, load_idx(hb + L.delta_max, ks, S),
+                                            load_idx(hb + L.r_p, ks, S), load_idx(hb + L.delta_p, ks, S), pp,
+                                            hn::FirstN(D(), kN));
+      fn = tn.fn, a = tn.a;
+      store_thornton_ning(tn, delta, hb, ks, L, bits(tn.virgin));
+    }
 
     // TangentialMindlinPaper::eval
     V3 ft, xi_new;
@@ -361,11 +378,16 @@ std::size_t PaperDie(const Index* cand, std::size_t q0, std::size_t q1, double r
       const V3 vc = (load_idx3(p.v, ci) - zero3()) + cross(r * w, n);
       const V vn = dot(vc, n);
       const V3 vt = vc - vn * n;
-      // NormalThorntonNing::eval on R* = R
-      const ThorntonNing tn = thornton_ning(delta, r, load_idx(hb + L.delta_max, ci, S), load_idx(hb + L.r_p, ci, S),
-                                            load_idx(hb + L.delta_p, ci, S), pw, touch_m);
-      const V fn = tn.fn, a = tn.a;
-      store_thornton_ning(tn, delta, hb, ci, L, bits(tn.virgin) & touch);
+      // NormalThorntonNing::eval on R* = R, or NormalHertz::eval on R* = R, m* = m
+      V fn, a;
+      if (pw.normal == PaperNormal::kHertz) {
+        hertz_normal(delta, r, splat(1.0) / load_idx(p.inv_m, ci), vn, pw, fn, a);
+      } else {
+        const ThorntonNing tn = thornton_ning(delta, r, load_idx(hb + L.delta_max, ci, S),
+                                              load_idx(hb + L.r_p, ci, S), load_idx(hb + L.delta_p, ci, S), pw, touch_m);
+        fn = tn.fn, a = tn.a;
+        store_thornton_ning(tn, delta, hb, ci, L, bits(tn.virgin) & touch);
+      }
       // TangentialMindlinPaper::eval
       V3 ft, xi_new;
       mindlin_paper(n, vt, load_idx3(hb + L.xi, ci, S), fn, a, pw.mu, pw.g_star, dt, ft, xi_new);

@@ -13,7 +13,9 @@
 // scalar loops alone, through contacts that form, yield, unload and open, bridges that hold
 // apart and rupture. Each test runs the paper's law and the same law with rolling off (its lane
 // form without the rolling springs) and with EPSD rolling (one moment, turned with the contact);
-// and the three dry (no bridge).
+// and the three dry (no bridge); and each of the six with the Hertz normal (Tsuji's dashpot for
+// e = 0.5: damped, and clamped at zero where a barely touching pair separates fast) instead of
+// Thornton-Ning, but Hertz + Mindlin alone (test_lanes.cpp).
 #include <gtest/gtest.h>
 #include <omp.h>
 
@@ -42,13 +44,25 @@ using LawEpsd =
     dem::ContactLaw<dem::NormalThorntonNing, dem::TangentialMindlinPaper, dem::RollingEpsd, dem::CapillaryPendular>;
 template <class Rolling>
 using DryLaw = dem::ContactLaw<dem::NormalThorntonNing, dem::TangentialMindlinPaper, Rolling, dem::BridgeOff>;
+template <class Rolling, class Bridge = dem::CapillaryPendular>
+using HertzLaw = dem::ContactLaw<dem::NormalHertz, dem::TangentialMindlinPaper, Rolling, Bridge>;
 static_assert(dem::BridgeLaneKernel<Law>::kAvailable && dem::BridgeLaneKernel<LawNoRolling>::kAvailable &&
               dem::BridgeLaneKernel<LawEpsd>::kAvailable &&
               dem::BridgeLaneKernel<DryLaw<dem::RollingConstantTorque>>::kAvailable &&
               dem::BridgeLaneKernel<DryLaw<dem::RollingOff>>::kAvailable &&
               dem::BridgeLaneKernel<DryLaw<dem::RollingEpsd>>::kAvailable);
+static_assert(dem::BridgeLaneKernel<HertzLaw<dem::RollingConstantTorque>>::kAvailable &&
+              dem::BridgeLaneKernel<HertzLaw<dem::RollingOff>>::kAvailable &&
+              dem::BridgeLaneKernel<HertzLaw<dem::RollingEpsd>>::kAvailable &&
+              dem::BridgeLaneKernel<HertzLaw<dem::RollingConstantTorque, dem::BridgeOff>>::kAvailable &&
+              dem::BridgeLaneKernel<HertzLaw<dem::RollingEpsd, dem::BridgeOff>>::kAvailable);
+// Hertz + Mindlin alone has the other lane form, not both
+static_assert(!dem::BridgeLaneKernel<HertzLaw<dem::RollingOff, dem::BridgeOff>>::kAvailable &&
+              dem::LaneKernel<HertzLaw<dem::RollingOff, dem::BridgeOff>>::kAvailable);
 template <class L>
 constexpr bool kSprings = std::is_same_v<typename L::Rolling, dem::RollingConstantTorque>;
+template <class L>
+constexpr bool kHertz = std::is_same_v<typename L::Normal, dem::NormalHertz>;
 
 bool same_bits(const void* a, const void* b, std::size_t n) { return std::memcmp(a, b, n) == 0; }
 
@@ -63,6 +77,14 @@ dem::InteractionSpec paper_spec() {
   s.contact_angle = 0.0;
   s.liquid_fraction = 0.05;
   s.s_min = 25e-9;
+  return s;
+}
+
+/// The paper's interaction; with the Hertz normal, Tsuji's dashpot for e = 0.5.
+template <class L>
+dem::InteractionSpec spec_of() {
+  dem::InteractionSpec s = paper_spec();
+  if constexpr (kHertz<L>) s.restitution = 0.5;
   return s;
 }
 
@@ -83,20 +105,21 @@ Setup<L> make_setup(std::mt19937_64& rng, int n_pairs, const typename L::Params&
   for (int k = 0; k < n_pairs; ++k) {
     const Index a = 2 * k, b = 2 * k + 1;
     const Real ra = 12.5e-6 + 25e-6 * u(rng), rb = 12.5e-6 + 25e-6 * u(rng);
-    const Real rs = ra * rb / (ra + rb), dy = pp.n.c_y * rs;
+    Real rs = ra * rb / (ra + rb), dy = 0.01 * rs;  // Hertz: an overlap of the same scale
+    if constexpr (!kHertz<L>) dy = pp.n.c_y * rs;
     s.p.r[a] = ra;
     s.p.r[b] = rb;
     const Vec3 dir = Vec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5).normalized();
     const int normal = int(u(rng) * 5);
     // 0, 1: virgin below / past yield; 2: unloading a yielded contact; 3: unloading, never
-    // yielded; 4: inside the dent
+    // yielded; 4: inside the dent (Hertz: barely touching, separating fast: F_n clamped at zero)
     Real delta = normal == 0 ? dy * (0.05 + 0.9 * u(rng)) : dy * (1.5 + 20 * u(rng));
+    if (kHertz<L> && normal == 4) delta = 1e-4 * dy;
     typename L::History& h = s.hist[k];
-    if (normal >= 2) {
-      h.n.delta_max = delta * (1.05 + u(rng));
-      h.n.f_max = 1e-3;
-      h.n.r_p = normal == 3 ? 0.0 : rs * (1.5 + 3 * u(rng));
-      h.n.delta_p = normal == 4 ? delta * 1.01 : delta * (0.2 + 0.7 * u(rng));
+    if (!kHertz<L> && normal >= 2) {
+      const Real dmax = delta * (1.05 + u(rng)), r_p = normal == 3 ? 0.0 : rs * (1.5 + 3 * u(rng));
+      const Real d_p = normal == 4 ? delta * 1.01 : delta * (0.2 + 0.7 * u(rng));
+      if constexpr (!kHertz<L>) h.n.delta_max = dmax, h.n.f_max = 1e-3, h.n.r_p = r_p, h.n.delta_p = d_p;
     }
     s.p.x[a] = Vec3(u(rng), u(rng), u(rng)) * 1e-3;
     s.p.x[b] = Vec3(s.p.x[a] + (ra + rb - delta) * dir);
@@ -104,6 +127,7 @@ Setup<L> make_setup(std::mt19937_64& rng, int n_pairs, const typename L::Params&
     s.p.v[b] = Vec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5) * 0.05;
     s.p.w[a] = Vec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5) * 1e3;
     s.p.w[b] = Vec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5) * 1e3;
+    if (kHertz<L> && normal == 4) s.p.v[b] = s.p.v[a] + 2.0 * dir;  // separating at 2 m/s
     const Vec3 t = dir.unitOrthogonal();
     const int tangential = int(u(rng) * 3);
     if (tangential == 0 && normal < 2) {  // fresh and at rest: |xi| = 0
@@ -138,7 +162,8 @@ Setup<L> make_setup(std::mt19937_64& rng, int n_pairs, const typename L::Params&
     s.list.j.push_back(b);
     s.list.rsum.push_back(ra + rb);
     s.list.r_star.push_back(rs);
-    s.list.m_star.push_back(1e-12);
+    const Real ma = 5170 * 4.0 / 3.0 * dem::kPi * ra * ra * ra, mb = 5170 * 4.0 / 3.0 * dem::kPi * rb * rb * rb;
+    s.list.m_star.push_back(ma * mb / (ma + mb));
   }
   return s;
 }
@@ -146,7 +171,7 @@ Setup<L> make_setup(std::mt19937_64& rng, int n_pairs, const typename L::Params&
 template <class L>
 void check(std::uint64_t seed) {
   using Kernel = dem::BridgeLaneKernel<L>;
-  const typename L::Params pp = L::make(paper_spec());
+  const typename L::Params pp = L::make(spec_of<L>());
   ASSERT_TRUE(Kernel::usable(pp));
   const Real dt = 1.0349e-8;
   std::mt19937_64 rng(seed);
@@ -186,7 +211,8 @@ void check(std::uint64_t seed) {
   // without rolling the kernel writes no moments: no arrays to write them to
   constexpr bool kRolling = L::Rolling::kEnabled;
   const dem::simd::PaperState ps{reinterpret_cast<double*>(h_lanes.data()), vd(f), vd(arm),
-                                 kRolling ? vd(mi) : nullptr, kRolling ? vd(mj) : nullptr, active.data()};
+                                 kRolling ? vd(mi) : nullptr, kRolling ? vd(mj) : nullptr, active.data(),
+                                 s.list.m_star.data()};
   const std::size_t done =
       dem::simd::paper_pairs(touching, 0, kPairs, pa, Kernel::params(pp), Kernel::layout(), ps, dt);
   ASSERT_EQ(done, std::size_t(kPairs)) << "64 pairs are whole batches of every width";
@@ -206,7 +232,7 @@ void check(std::uint64_t seed) {
       else
         capped += hs.r.m.norm() < 0.999 * h0.r.m.norm();
     }
-    yielded += hs.n.delta_p > 0 && h0.n.delta_max == 0;
+    if constexpr (!kHertz<L>) yielded += hs.n.delta_p > 0 && h0.n.delta_max == 0;
     dent += pf_scalar[k].fn == 0;
     if constexpr (L::Bridge::kEnabled) {
       formed += h0.b.volume == 0 && hs.b.volume > 0;
@@ -214,8 +240,10 @@ void check(std::uint64_t seed) {
     }
     sliding += hs.t.xi.norm() < 0.999 * h0.t.xi.norm();
   }
-  EXPECT_GT(yielded, 0);
-  EXPECT_GT(dent, 0);
+  if constexpr (!kHertz<L>) {
+    EXPECT_GT(yielded, 0);
+  }
+  EXPECT_GT(dent, 0) << (kHertz<L> ? "a pair whose F_n is clamped at zero" : "a pair inside its dent");
   if constexpr (L::Bridge::kEnabled) {
     EXPECT_GT(formed, 0);
     EXPECT_GT(ruptured, 0);
@@ -263,7 +291,7 @@ namespace {
 template <class L>
 void check_apart(std::uint64_t seed) {
   using Kernel = dem::BridgeLaneKernel<L>;
-  const typename L::Params pp = L::make(paper_spec());
+  const typename L::Params pp = L::make(spec_of<L>());
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<Real> u(0, 1);
   constexpr int kPairs = 64;
@@ -315,7 +343,8 @@ void check_apart(std::uint64_t seed) {
   constexpr bool kRolling = L::Rolling::kEnabled;
   if (!kRolling) mi.assign(kPairs, Vec3::Zero()), mj.assign(kPairs, Vec3::Zero());  // not written
   const dem::simd::PaperState ps{reinterpret_cast<double*>(h_lanes.data()), vd(f), vd(arm),
-                                 kRolling ? vd(mi) : nullptr, kRolling ? vd(mj) : nullptr, active.data()};
+                                 kRolling ? vd(mi) : nullptr, kRolling ? vd(mj) : nullptr, active.data(),
+                                 s.list.m_star.data()};
   ASSERT_EQ(dem::simd::paper_apart(order.data(), 0, kPairs, pa, pl, Kernel::params(pp), Kernel::layout(), ps),
             std::size_t(kPairs));
   for (int k = 0; k < kPairs; ++k) {
@@ -407,8 +436,8 @@ template <class L>
 dem::System run_engine(int threads, int steps, Real spacing, bool exact_wall = false, long* most_on_die = nullptr) {
   omp_set_num_threads(threads);
   dem::System s = spacing > 0 ? lattice(8, spacing) : lattice_in_die();
-  const auto pp = L::make(paper_spec());
-  dem::InteractionSpec ws = paper_spec();
+  const auto pp = L::make(spec_of<L>());
+  dem::InteractionSpec ws = spec_of<L>();
   ws.wall = true;
   ws.exact_wall_bridge = exact_wall;
   ws.mu = 0.2;
@@ -503,4 +532,42 @@ TEST(PaperLanes, EpsdRollingEngineDieSameBitsAsScalarLoop) { check_engine_die<La
 TEST(PaperLanes, DryLawsEngineDieSameBitsAsScalarLoop) {
   check_engine_die<DryLaw<dem::RollingConstantTorque>>();
   check_engine_die<DryLaw<dem::RollingOff>>();
+}
+
+// ---- the same law with the Hertz normal ----------------------------------------------------------
+
+TEST(PaperLanes, HertzSameBitsAsScalarOnEveryBranch) {
+  for_each_lane_target([] {
+    for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+      check<HertzLaw<dem::RollingConstantTorque>>(seed);
+      check<HertzLaw<dem::RollingOff>>(seed);
+      check<HertzLaw<dem::RollingEpsd>>(seed);
+      check<HertzLaw<dem::RollingConstantTorque, dem::BridgeOff>>(seed);
+      check<HertzLaw<dem::RollingEpsd, dem::BridgeOff>>(seed);
+    }
+  });
+}
+
+TEST(PaperLanes, HertzApartPairsSameBitsAsScalar) {
+  for_each_lane_target([] {
+    for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+      check_apart<HertzLaw<dem::RollingConstantTorque>>(seed);
+      check_apart<HertzLaw<dem::RollingOff>>(seed);
+      check_apart<HertzLaw<dem::RollingEpsd, dem::BridgeOff>>(seed);
+    }
+  });
+}
+
+TEST(PaperLanes, HertzEnginePairPassSameBitsAsScalarLoop) {
+  check_engine_pairs<HertzLaw<dem::RollingConstantTorque>>();
+  check_engine_pairs<HertzLaw<dem::RollingOff>>();
+  check_engine_pairs<HertzLaw<dem::RollingEpsd>>();
+  check_engine_pairs<HertzLaw<dem::RollingConstantTorque, dem::BridgeOff>>();
+  check_engine_pairs<HertzLaw<dem::RollingEpsd, dem::BridgeOff>>();
+}
+
+TEST(PaperLanes, HertzEngineDieSameBitsAsScalarLoop) {
+  check_engine_die<HertzLaw<dem::RollingConstantTorque>>();
+  check_engine_die<HertzLaw<dem::RollingEpsd>>();
+  check_engine_die<HertzLaw<dem::RollingConstantTorque, dem::BridgeOff>>();
 }
