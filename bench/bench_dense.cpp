@@ -78,15 +78,16 @@ namespace {
 // The paper's full contact physics on the same packing, with its rolling law (constant_torque)
 // or another (--rolling), its normal law (thornton_ning) or Hertz with Tsuji damping for e = 0.5
 // (--normal).
-std::string paper_physics_text(const std::string& rolling, bool dry, const std::string& normal) {
+std::string paper_physics_text(const std::string& rolling, bool dry, const std::string& normal,
+                               const std::string& tangential) {
   const std::string roll =
       rolling == "off" ? "rolling: \"off\"" : fmt::format("rolling: {}, rolling_friction: 0.2", rolling);
   const std::string norm =
       normal == "hertz" ? "normal: hertz, restitution: 0.5" : "normal: thornton_ning, yield_pressure: 300.0e6";
-  return fmt::format(R"(contact: {{{}, tangential: mindlin_deresiewicz,
+  return fmt::format(R"(contact: {{{}, tangential: {},
           friction_particle: 0.3, friction_wall: 0.1, {}}}
 {})",
-                     norm, roll,
+                     norm, tangential, roll,
                      dry ? "" : "capillary: {model: pendular, surface_tension: 0.073, liquid_content: 0.05}\n");
 }
 
@@ -94,7 +95,7 @@ std::string scene_text(const std::string& packing, const std::string& tangential
                        bool paper_physics = false, const std::string& rolling = "constant_torque",
                        bool dry = false, const std::string& normal = "thornton_ning") {
   std::string contact =
-      paper_physics ? paper_physics_text(rolling, dry, normal)
+      paper_physics ? paper_physics_text(rolling, dry, normal, tangential)
                     : fmt::format("contact: {{normal: hertz, tangential: {}, restitution: 0.5, "
                                   "friction_particle: 0.3, friction_wall: 0.1}}\n",
                                   tangential);
@@ -176,8 +177,8 @@ int main(int argc, char** argv) {
   app.add_flag("--full-only", full_only, "only the full build's Hertz-Mindlin rows");
   app.add_flag("--paper-only", paper_only, "only the paper physics rows");
   app.add_option("--tangential", tangential,
-                 "tangential law of the full build's rows (mindlin_incremental: a law without a "
-                 "lane form, through the scalar loop)")
+                 "tangential law of the full build's and the paper physics rows (off: a law without "
+                 "a lane form, through the scalar loop)")
       ->check(CLI::IsMember({"mindlin_deresiewicz", "mindlin_incremental", "off"}));
   app.add_option("--rolling", rolling, "rolling law of the paper physics rows")
       ->check(CLI::IsMember({"constant_torque", "epsd", "off"}));
@@ -196,7 +197,8 @@ int main(int argc, char** argv) {
   fmt::print("{:<34} {:>7} {:>14} {:>8} {:>8} {:>8} {:>8} {:>7} {:>7} {:>7}\n", "build", "threads",
              "particle-st/s", "neigh%", "pairs%", "gath+w%", "integ%", "Z", "builds", "pairs/N");
   const dem::Scene paper = dem::parse_scene(
-      scene_text(std::filesystem::absolute(packing).string(), "", true, rolling, dry, normal), "bench-paper");
+      scene_text(std::filesystem::absolute(packing).string(), tangential, true, rolling, dry, normal),
+      "bench-paper");
   for (Row row : {Row::kFull, Row::kLean, Row::kPaper}) {
     if (row != Row::kFull && full_only) continue;
     if (row != Row::kPaper && paper_only) continue;
@@ -210,9 +212,11 @@ int main(int argc, char** argv) {
       }
       const double tot = best.t.total();
       fmt::print("{:<34} {:>7} {:>14.4g} {:>8.1f} {:>8.1f} {:>8.1f} {:>8.1f} {:>7.2f} {:>7} {:>7.2f}\n",
-                 row == Row::kPaper ? (rolling == "constant_torque" && !dry && normal == "thornton_ning"
+                 row == Row::kPaper ? (rolling == "constant_torque" && !dry && normal == "thornton_ning" &&
+                                               tangential == "mindlin_deresiewicz"
                                     ? std::string("paper physics (TN+MD+rolling+cap.)")
-                                    : fmt::format("paper physics, {}rolling {}{}", normal == "hertz" ? "Hertz, " : "",
+                                    : fmt::format("paper physics, {}{}rolling {}{}", normal == "hertz" ? "Hertz, " : "",
+                                                  tangential == "mindlin_deresiewicz" ? "" : tangential + ", ",
                                                   rolling, dry ? ", dry" : ""))
                  : lean             ? std::string("lean Hertz-Mindlin (no slots)")
                                     : std::string("full build (std::visit, Off slots)"),

@@ -8,7 +8,8 @@
 //    (simd/paper_kernels.cpp); the punches and the step_cap regularisation run the scalar loops.
 //    The same law with rolling off, or with EPSD rolling, and each of them without the bridge,
 //    has the same lane form with its own slots; so has each with the Hertz normal (Tsuji's
-//    dashpot) instead of Thornton-Ning, but Hertz + Mindlin alone, which is LaneKernel's.
+//    dashpot) instead of Thornton-Ning, or with the incremental Mindlin form, but Hertz +
+//    Mindlin (paper form) alone, which is LaneKernel's (kPaperLanes says which).
 // A law without a lane form runs the scalar loop only.
 #include "contact/contact_law.hpp"
 #include "simd/dispatch.hpp"
@@ -43,12 +44,16 @@ struct BridgeLaneKernel {
 /// none; and a normal slot of Normal: Thornton-Ning or Hertz. Without rolling the kernels skip
 /// the rolling springs and write no moments, without the bridge they form, hold and add none,
 /// with Hertz they keep no normal history: the same law less a slot, as the scalar law is.
-template <class Rolling, class Bridge = CapillaryPendular, class Normal = NormalThorntonNing>
+template <class Rolling, class Bridge = CapillaryPendular, class Normal = NormalThorntonNing,
+          class Tangential = TangentialMindlinPaper>
 struct PaperLaneKernel {
-  using Law = ContactLaw<Normal, TangentialMindlinPaper, Rolling, Bridge>;
+  using Law = ContactLaw<Normal, Tangential, Rolling, Bridge>;
   static constexpr bool kAvailable = true;
   static constexpr bool kHertz = std::is_same_v<Normal, NormalHertz>;
   static_assert(kHertz || std::is_same_v<Normal, NormalThorntonNing>);
+  static constexpr bool kIncremental = std::is_same_v<Tangential, TangentialMindlinIncremental>;
+  static constexpr simd::PaperTangential kTangential =
+      kIncremental ? simd::PaperTangential::kIncremental : simd::PaperTangential::kPaper;
   static constexpr bool kRolling = Rolling::kEnabled;
   static constexpr bool kBridge = Bridge::kEnabled;
   static constexpr bool kEpsd = std::is_same_v<Rolling, RollingEpsd>;
@@ -86,20 +91,27 @@ struct PaperLaneKernel {
     if constexpr (kBridge) gamma_cos = pp.b.gamma_cos, theta = pp.b.theta, phi = pp.b.phi, s_min = pp.b.s_min;
     if constexpr (kHertz)
       return {pp.n.e_star, 0, 0, 0, pp.t.mu, pp.t.g_star, mu_r, kappa, gamma_cos, theta, phi, s_min,
-              kForm, kBridge, simd::PaperNormal::kHertz, pp.n.beta};
+              kForm, kBridge, simd::PaperNormal::kHertz, pp.n.beta, kTangential};
     else
       return {pp.n.e_star, pp.n.p_y, pp.n.c_y, pp.n.k_fy, pp.t.mu, pp.t.g_star, mu_r, kappa,
-              gamma_cos, theta, phi, s_min, kForm, kBridge, simd::PaperNormal::kThorntonNing, 0};
+              gamma_cos, theta, phi, s_min, kForm, kBridge, simd::PaperNormal::kThorntonNing, 0, kTangential};
   }
   /// The fields of Law::History in doubles from its start; delta_max = f_max = r_p = delta_p = -1
   /// with Hertz, mi = mj = -1 without rolling, mj = -1 with EPSD (one moment, mi), volume = s_rup
   /// = -1 without the bridge.
+  /// The tangential slot's stored vector: xi, or the incremental form's F_t.
+  static const double* tangential_vector(const typename Law::History& h) {
+    if constexpr (kIncremental)
+      return h.t.ft.data();
+    else
+      return h.t.xi.data();
+  }
   static simd::PaperLayout layout() {
     using History = typename Law::History;
     static_assert(sizeof(History) % sizeof(double) == 0 && alignof(History) == alignof(double));
     static_assert(sizeof(History) ==
                       ((kHertz ? 0 : 4) + 3 + (!kRolling ? 0 : kEpsd ? 3 : 6) + (kBridge ? 2 : 0)) * sizeof(double),
-                  "4 Thornton-Ning (if any), 3 Mindlin, 6 rolling springs or 3 EPSD (if any), 2 bridge (if any)");
+                  "4 Thornton-Ning (if any), 3 Mindlin (xi or F_t), 6 rolling springs or 3 EPSD (if any), 2 bridge (if any)");
     const History h{};
     const char* b = reinterpret_cast<const char*>(&h);
     auto at = [&](const void* f) { return std::ptrdiff_t((reinterpret_cast<const char*>(f) - b) / sizeof(double)); };
@@ -112,44 +124,23 @@ struct PaperLaneKernel {
     else if constexpr (kRolling)
       mi = at(h.r.mi.data()), mj = at(h.r.mj.data());
     return {std::ptrdiff_t(sizeof(History) / sizeof(double)), delta_max, f_max, r_p, delta_p,
-            at(h.t.xi.data()), mi, mj, volume, s_rup};
+            at(tangential_vector(h)), mi, mj, volume, s_rup};
   }
 };
 
-template <>
-struct BridgeLaneKernel<ContactLaw<NormalThorntonNing, TangentialMindlinPaper, RollingConstantTorque, CapillaryPendular>>
-    : PaperLaneKernel<RollingConstantTorque> {};
-template <>
-struct BridgeLaneKernel<ContactLaw<NormalThorntonNing, TangentialMindlinPaper, RollingOff, CapillaryPendular>>
-    : PaperLaneKernel<RollingOff> {};
-template <>
-struct BridgeLaneKernel<ContactLaw<NormalThorntonNing, TangentialMindlinPaper, RollingEpsd, CapillaryPendular>>
-    : PaperLaneKernel<RollingEpsd> {};
-// ... and dry (no bridge): the engine runs them through the same one-sweep pass
-template <>
-struct BridgeLaneKernel<ContactLaw<NormalThorntonNing, TangentialMindlinPaper, RollingConstantTorque, BridgeOff>>
-    : PaperLaneKernel<RollingConstantTorque, BridgeOff> {};
-template <>
-struct BridgeLaneKernel<ContactLaw<NormalThorntonNing, TangentialMindlinPaper, RollingOff, BridgeOff>>
-    : PaperLaneKernel<RollingOff, BridgeOff> {};
-template <>
-struct BridgeLaneKernel<ContactLaw<NormalThorntonNing, TangentialMindlinPaper, RollingEpsd, BridgeOff>>
-    : PaperLaneKernel<RollingEpsd, BridgeOff> {};
-// ... and with the Hertz normal (Hertz + Mindlin alone, dry and without rolling, is LaneKernel's)
-template <>
-struct BridgeLaneKernel<ContactLaw<NormalHertz, TangentialMindlinPaper, RollingConstantTorque, CapillaryPendular>>
-    : PaperLaneKernel<RollingConstantTorque, CapillaryPendular, NormalHertz> {};
-template <>
-struct BridgeLaneKernel<ContactLaw<NormalHertz, TangentialMindlinPaper, RollingOff, CapillaryPendular>>
-    : PaperLaneKernel<RollingOff, CapillaryPendular, NormalHertz> {};
-template <>
-struct BridgeLaneKernel<ContactLaw<NormalHertz, TangentialMindlinPaper, RollingEpsd, CapillaryPendular>>
-    : PaperLaneKernel<RollingEpsd, CapillaryPendular, NormalHertz> {};
-template <>
-struct BridgeLaneKernel<ContactLaw<NormalHertz, TangentialMindlinPaper, RollingConstantTorque, BridgeOff>>
-    : PaperLaneKernel<RollingConstantTorque, BridgeOff, NormalHertz> {};
-template <>
-struct BridgeLaneKernel<ContactLaw<NormalHertz, TangentialMindlinPaper, RollingEpsd, BridgeOff>>
-    : PaperLaneKernel<RollingEpsd, BridgeOff, NormalHertz> {};
+/// Whether ContactLaw<N, T, R, B> runs the paper kernels: a normal of Thornton-Ning or Hertz, the
+/// tangential slot of Mindlin in either form, any rolling slot (constant torque, EPSD, none), with
+/// or without the bridge; but Hertz + Mindlin (paper form) alone, LaneKernel's.
+template <class N, class T, class R, class B>
+constexpr bool kPaperLanes =
+    (std::is_same_v<N, NormalThorntonNing> || std::is_same_v<N, NormalHertz>) &&
+    (std::is_same_v<T, TangentialMindlinPaper> || std::is_same_v<T, TangentialMindlinIncremental>) &&
+    (std::is_same_v<R, RollingConstantTorque> || std::is_same_v<R, RollingEpsd> || std::is_same_v<R, RollingOff>) &&
+    (std::is_same_v<B, CapillaryPendular> || std::is_same_v<B, BridgeOff>) &&
+    !LaneKernel<ContactLaw<N, T, R, B>>::kAvailable;
+
+template <class N, class T, class R, class B>
+struct BridgeLaneKernel<ContactLaw<N, T, R, B>>
+    : std::conditional_t<kPaperLanes<N, T, R, B>, PaperLaneKernel<R, B, N, T>, BridgeLaneKernel<void>> {};
 
 }  // namespace dem

@@ -117,6 +117,10 @@ enum class PaperRolling { kOff, kSpring, kEpsd };
 /// PaperState::m_star, and 1 / inv_m at the die).
 enum class PaperNormal { kThorntonNing, kHertz };
 
+/// The tangential slot: TangentialMindlinPaper (history: the displacement xi) or
+/// TangentialMindlinIncremental (history: the force F_t); either at PaperLayout::xi.
+enum class PaperTangential { kPaper, kIncremental };
+
 /// The paper's law between particles (Thornton-Ning, Mindlin in the paper's form, constant-torque
 /// rolling with its spring, pendular bridge) as the lane kernels read it; the same law with
 /// another rolling slot (EPSD or none), without the bridge, or with the Hertz normal.
@@ -129,13 +133,14 @@ struct PaperParams {
   bool bridge = true;  // false: no bridge slot (PaperLayout volume, s_rup = -1), nothing pulls
   PaperNormal normal = PaperNormal::kThorntonNing;
   double beta = 0;  // NormalHertz's damping factor
+  PaperTangential tangential = PaperTangential::kPaper;
 };
 
 /// Where the fields of a pair's history lie, in doubles from the pair's start; stride doubles
 /// a pair. The engine takes them from the law's History, so the kernels need not know it.
 /// Without rolling (PaperParams::rolling) mi = mj = -1 and PaperState's mi and mj and paper_die's
 /// roll are neither read nor written; with EPSD mi is its one moment and mj = -1. With the Hertz
-/// normal delta_max = f_max = r_p = delta_p = -1.
+/// normal delta_max = f_max = r_p = delta_p = -1. xi is the tangential slot's vector (xi or F_t).
 struct PaperLayout {
   std::ptrdiff_t stride, delta_max, f_max, r_p, delta_p, xi, mi, mj, volume, s_rup;
 };

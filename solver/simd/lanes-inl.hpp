@@ -324,6 +324,18 @@ HWY_INLINE void mindlin_paper(const V3& n, const V3& vt, const V3& xi_old, V fn,
   xi_new = select(none, zero3(), select(hn::AndNot(zero_len, slide), xi_slide, xi));
 }
 
+/// TangentialMindlinIncremental::eval, per lane: the stored force turned into the contact plane,
+/// less 8 G* a dt v_t, capped at mu F_n; the new force is the history.
+HWY_INLINE void mindlin_incremental(const V3& n, const V3& vt, const V3& ft_old, V fn, V a, double mu, double g_star,
+                                    double dt, V3& ft, V3& ft_new) {
+  ft = rotate_into_plane(ft_old, n) - (splat(8.0) * splat(g_star) * a * splat(dt)) * vt;
+  const V fmax = splat(mu) * fn;
+  const V len2 = squared_norm(ft);
+  const M over = hn::Gt(len2, fmax * fmax);  // then len2 > 0
+  if (any(over)) ft = select(over, ft * (fmax / sqrt(len2)), ft);
+  ft_new = ft;
+}
+
 }  // namespace dem::simd::HWY_NAMESPACE
 HWY_AFTER_NAMESPACE();
 

@@ -1,7 +1,7 @@
 // The lane form of the paper's law between particles — Thornton & Ning normal, Mindlin in the
 // paper's form, constant-torque rolling with its spring, pendular bridge — and the first sweep
-// of laws with bridges; the same law with the Hertz normal (NormalHertz::eval) instead, another
-// rolling slot or no bridge; compiled per x86-64 target like simd/kernels.cpp, whose rules it keeps:
+// of laws with bridges; the same law with the Hertz normal (NormalHertz::eval) or the incremental
+// tangential form (TangentialMindlinIncremental::eval) instead, another rolling slot or no bridge; compiled per x86-64 target like simd/kernels.cpp, whose rules it keeps:
 // each lane does the scalar law's IEEE operations in the scalar order (NormalThorntonNing::eval,
 // TangentialMindlinPaper::eval, RollingConstantTorque::eval, CapillaryPendular::eval and
 // ContactLaw::eval's composition), each branch computed on both sides and selected. The two
@@ -131,6 +131,16 @@ HWY_INLINE ThorntonNing thornton_ning(V delta, V r_star, V dm, V rp_old, V dp_ol
           dp_v, virgin};
 }
 
+/// The tangential slot, per lane: TangentialMindlinPaper::eval or TangentialMindlinIncremental::eval
+/// from the stored vector (xi or F_t) to the force on i and the new stored vector.
+HWY_INLINE void tangential(const PaperParams& pp, const V3& n, const V3& vt, const V3& old, V fn, V a, double dt,
+                           V3& ft, V3& stored) {
+  if (pp.tangential == PaperTangential::kIncremental)
+    mindlin_incremental(n, vt, old, fn, a, pp.mu, pp.g_star, dt, ft, stored);
+  else
+    mindlin_paper(n, vt, old, fn, a, pp.mu, pp.g_star, dt, ft, stored);
+}
+
 /// NormalHertz::eval, per lane: the contact radius and F_n = max(F_e + F_d, 0) with the Tsuji
 /// dashpot on the pair's m*.
 HWY_INLINE void hertz_normal(V delta, V r_star, V m_star, V vn, const PaperParams& pp, V& fn, V& a) {
@@ -199,9 +209,9 @@ std::size_t PaperPairs(const Touching& t, std::size_t q0, std::size_t q1, const 
       store_thornton_ning(tn, delta, hb, ks, L, bits(tn.virgin));
     }
 
-    // TangentialMindlinPaper::eval
+    // TangentialMindlinPaper::eval, or TangentialMindlinIncremental::eval
     V3 ft, xi_new;
-    mindlin_paper(n, vt, load_idx3(hb + L.xi, ks, S), fn, a, pp.mu, pp.g_star, dt, ft, xi_new);
+    tangential(pp, n, vt, load_idx3(hb + L.xi, ks, S), fn, a, dt, ft, xi_new);
     store_idx3(xi_new, hb + L.xi, ks, 0xFFu, S);
 
     // RollingConstantTorque::eval, spring form: k_r,i dt = kappa (2 E* a) mu_r^2 R_i^2 dt
@@ -388,9 +398,9 @@ std::size_t PaperDie(const Index* cand, std::size_t q0, std::size_t q1, double r
         fn = tn.fn, a = tn.a;
         store_thornton_ning(tn, delta, hb, ci, L, bits(tn.virgin) & touch);
       }
-      // TangentialMindlinPaper::eval
+      // TangentialMindlinPaper::eval, or TangentialMindlinIncremental::eval
       V3 ft, xi_new;
-      mindlin_paper(n, vt, load_idx3(hb + L.xi, ci, S), fn, a, pw.mu, pw.g_star, dt, ft, xi_new);
+      tangential(pw, n, vt, load_idx3(hb + L.xi, ci, S), fn, a, dt, ft, xi_new);
       store_idx3(xi_new, hb + L.xi, ci, touch, S);
       // RollingConstantTorque::eval: the particle's side (the wall's, R = 0, carries nothing);
       // RollingEpsd::eval on R* = R with the wall at rest

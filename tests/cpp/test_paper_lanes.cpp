@@ -15,7 +15,8 @@
 // form without the rolling springs) and with EPSD rolling (one moment, turned with the contact);
 // and the three dry (no bridge); and each of the six with the Hertz normal (Tsuji's dashpot for
 // e = 0.5: damped, and clamped at zero where a barely touching pair separates fast) instead of
-// Thornton-Ning, but Hertz + Mindlin alone (test_lanes.cpp).
+// Thornton-Ning, but Hertz + Mindlin alone (test_lanes.cpp); and the incremental Mindlin form
+// (a stored force, capped at mu F_n) with either normal, each rolling slot, wet and dry.
 #include <gtest/gtest.h>
 #include <omp.h>
 
@@ -63,6 +64,24 @@ template <class L>
 constexpr bool kSprings = std::is_same_v<typename L::Rolling, dem::RollingConstantTorque>;
 template <class L>
 constexpr bool kHertz = std::is_same_v<typename L::Normal, dem::NormalHertz>;
+template <class L>
+constexpr bool kIncremental = std::is_same_v<typename L::Tangential, dem::TangentialMindlinIncremental>;
+/// The tangential slot's stored vector: xi, or the incremental form's force.
+template <class H>
+auto& tvec(H& h) {
+  if constexpr (requires { h.t.ft; })
+    return h.t.ft;
+  else
+    return h.t.xi;
+}
+/// The incremental Mindlin form with normal N, rolling R and bridge B.
+template <class N, class R, class B = dem::CapillaryPendular>
+using IncrLaw = dem::ContactLaw<N, dem::TangentialMindlinIncremental, R, B>;
+static_assert(dem::BridgeLaneKernel<IncrLaw<dem::NormalThorntonNing, dem::RollingConstantTorque>>::kAvailable &&
+              dem::BridgeLaneKernel<IncrLaw<dem::NormalHertz, dem::RollingOff, dem::BridgeOff>>::kAvailable);
+// no lane form for a law without a tangential slot
+static_assert(!dem::BridgeLaneKernel<dem::ContactLaw<dem::NormalHertz, dem::TangentialOff>>::kAvailable &&
+              !dem::LaneKernel<dem::ContactLaw<dem::NormalHertz, dem::TangentialOff>>::kAvailable);
 
 bool same_bits(const void* a, const void* b, std::size_t n) { return std::memcmp(a, b, n) == 0; }
 
@@ -129,17 +148,19 @@ Setup<L> make_setup(std::mt19937_64& rng, int n_pairs, const typename L::Params&
     s.p.w[b] = Vec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5) * 1e3;
     if (kHertz<L> && normal == 4) s.p.v[b] = s.p.v[a] + 2.0 * dir;  // separating at 2 m/s
     const Vec3 t = dir.unitOrthogonal();
+    const Real f_scale = 4.0 / 3.0 * pp.n.e_star * std::sqrt(rs * delta) * delta;
+    // the incremental form stores a force: sticking well below mu F_n, sliding far past it
+    const Real t_scale = kIncremental<L> ? pp.t.mu * f_scale : delta;
     const int tangential = int(u(rng) * 3);
     if (tangential == 0 && normal < 2) {  // fresh and at rest: |xi| = 0
       s.p.v[b] = s.p.v[a];
       s.p.w[a].setZero();
       s.p.w[b].setZero();
     } else if (tangential == 1) {
-      h.t.xi = 1e-6 * delta * t;  // sticking
+      tvec(h) = 1e-6 * t_scale * t;  // sticking
     } else {
-      h.t.xi = 10.0 * delta * t;  // far past xi_max: sliding
+      tvec(h) = 10.0 * t_scale * t;  // far past xi_max (or mu F_n): sliding
     }
-    const Real f_scale = 4.0 / 3.0 * pp.n.e_star * std::sqrt(rs * delta) * delta;
     const Real r1 = u(rng), r2 = u(rng), r3 = u(rng), r4 = u(rng), r5 = u(rng), r6 = u(rng), r7 = u(rng),
                r8 = u(rng);  // drawn with or without rolling: the other slots' branches stay the same
     if constexpr (kSprings<L>) {
@@ -238,7 +259,7 @@ void check(std::uint64_t seed) {
       formed += h0.b.volume == 0 && hs.b.volume > 0;
       ruptured += h0.b.volume > 0 && hs.b.volume == 0;
     }
-    sliding += hs.t.xi.norm() < 0.999 * h0.t.xi.norm();
+    sliding += tvec(hs).norm() < 0.999 * tvec(h0).norm();
   }
   if constexpr (!kHertz<L>) {
     EXPECT_GT(yielded, 0);
@@ -570,4 +591,46 @@ TEST(PaperLanes, HertzEngineDieSameBitsAsScalarLoop) {
   check_engine_die<HertzLaw<dem::RollingConstantTorque>>();
   check_engine_die<HertzLaw<dem::RollingEpsd>>();
   check_engine_die<HertzLaw<dem::RollingConstantTorque, dem::BridgeOff>>();
+}
+
+// ---- the incremental Mindlin form ----------------------------------------------------------------
+
+namespace {
+
+/// f(Law) for the incremental form with each normal, each rolling slot, wet and dry (12 laws).
+template <class F>
+void for_each_incremental_law(F&& f) {
+  auto with_normal = [&]<class N>() {
+    f.template operator()<IncrLaw<N, dem::RollingConstantTorque>>();
+    f.template operator()<IncrLaw<N, dem::RollingOff>>();
+    f.template operator()<IncrLaw<N, dem::RollingEpsd>>();
+    f.template operator()<IncrLaw<N, dem::RollingConstantTorque, dem::BridgeOff>>();
+    f.template operator()<IncrLaw<N, dem::RollingOff, dem::BridgeOff>>();
+    f.template operator()<IncrLaw<N, dem::RollingEpsd, dem::BridgeOff>>();
+  };
+  with_normal.template operator()<dem::NormalThorntonNing>();
+  with_normal.template operator()<dem::NormalHertz>();
+}
+
+}  // namespace
+
+TEST(PaperLanes, IncrementalSameBitsAsScalarOnEveryBranch) {
+  for_each_lane_target([] {
+    for (std::uint64_t seed = 1; seed <= 20; ++seed)
+      for_each_incremental_law([&]<class L>() {
+        check<L>(seed);
+        check_apart<L>(seed);
+      });
+  });
+}
+
+TEST(PaperLanes, IncrementalEnginePairPassSameBitsAsScalarLoop) {
+  check_engine_pairs<IncrLaw<dem::NormalThorntonNing, dem::RollingConstantTorque>>();
+  check_engine_pairs<IncrLaw<dem::NormalHertz, dem::RollingEpsd>>();
+  check_engine_pairs<IncrLaw<dem::NormalHertz, dem::RollingOff, dem::BridgeOff>>();
+}
+
+TEST(PaperLanes, IncrementalEngineDieSameBitsAsScalarLoop) {
+  check_engine_die<IncrLaw<dem::NormalThorntonNing, dem::RollingConstantTorque>>();
+  check_engine_die<IncrLaw<dem::NormalHertz, dem::RollingOff, dem::BridgeOff>>();
 }
