@@ -67,12 +67,8 @@ std::size_t Sweep(std::size_t k0, std::size_t k1, const double* x, const PairArr
 /// and the new xi.
 HWY_INLINE void law(const V3& n, V delta, V r_star, V m_star, V vn, const V3& vt, const V3& xi_old,
                     const HertzMindlinParams& pp, double dt, V3& f, V3& arm, V3& xi_new) {
-  // NormalHertz::eval
-  const V e_star = splat(pp.e_star);
-  const V a = sqrt(r_star * delta);
-  const V fe = splat(4.0 / 3.0) * e_star * a * delta;
-  const V fd = splat(1.8257418583505538) * splat(pp.beta) * sqrt(splat(2.0) * e_star * a * m_star) * vn;
-  const V fn = max(fe + fd, splat(0));
+  V fn, a;
+  hertz_normal(delta, r_star, m_star, vn, pp.e_star, pp.beta, fn, a);
   // TangentialMindlinPaper::eval
   V3 ft;
   mindlin_paper(n, vt, xi_old, fn, a, pp.mu, pp.g_star, dt, ft, xi_new);

@@ -297,6 +297,16 @@ HWY_INLINE V3 rotate_into_plane(const V3& s, const V3& n) {
   return select(kept, s, select(series, by_series, rest));
 }
 
+/// NormalHertz::eval, per lane: the contact radius a and F_n = max(F_e + F_d, 0), Tsuji's
+/// dashpot on the pair's m*.
+HWY_INLINE void hertz_normal(V delta, V r_star, V m_star, V vn, double e_star_s, double beta, V& fn, V& a) {
+  const V e_star = splat(e_star_s);
+  a = sqrt(r_star * delta);
+  const V fe = splat(4.0 / 3.0) * e_star * a * delta;
+  const V fd = splat(1.8257418583505538) * splat(beta) * sqrt(splat(2.0) * e_star * a * m_star) * vn;
+  fn = max(fe + fd, splat(0));
+}
+
 /// TangentialMindlinPaper::eval, per lane: from the stored xi, the sliding velocity and the
 /// normal law's F_n and contact radius a to the tangential force on i and the new xi.
 HWY_INLINE void mindlin_paper(const V3& n, const V3& vt, const V3& xi_old, V fn, V a, double mu, double g_star,

@@ -141,16 +141,6 @@ HWY_INLINE void tangential(const PaperParams& pp, const V3& n, const V3& vt, con
     mindlin_paper(n, vt, old, fn, a, pp.mu, pp.g_star, dt, ft, stored);
 }
 
-/// NormalHertz::eval, per lane: the contact radius and F_n = max(F_e + F_d, 0) with the Tsuji
-/// dashpot on the pair's m*.
-HWY_INLINE void hertz_normal(V delta, V r_star, V m_star, V vn, const PaperParams& pp, V& fn, V& a) {
-  const V e_star = splat(pp.e_star);
-  a = sqrt(r_star * delta);
-  const V fe = splat(4.0 / 3.0) * e_star * a * delta;
-  const V fd = splat(1.8257418583505538) * splat(pp.beta) * sqrt(splat(2.0) * e_star * a * m_star) * vn;
-  fn = max(fe + fd, splat(0));
-}
-
 /// The history of the lanes in mask that loaded on their virgin curve: delta_max, F_max, R_p,
 /// delta_p.
 HWY_INLINE void store_thornton_ning(const ThorntonNing& tn, V delta, double* hb, const Index* id, const PaperLayout& L,
@@ -200,7 +190,7 @@ std::size_t PaperPairs(const Touching& t, std::size_t q0, std::size_t q1, const 
     // NormalThorntonNing::eval, or NormalHertz::eval
     V fn, a;
     if (hertz) {
-      hertz_normal(delta, r_star, load_idx(st.m_star, ks), vn, pp, fn, a);
+      hertz_normal(delta, r_star, load_idx(st.m_star, ks), vn, pp.e_star, pp.beta, fn, a);
     } else {
       const ThorntonNing tn = thornton_ning(delta, r_star, load_idx(hb + L.delta_max, ks, S),
                                             load_idx(hb + L.r_p, ks, S), load_idx(hb + L.delta_p, ks, S), pp,
@@ -391,7 +381,7 @@ std::size_t PaperDie(const Index* cand, std::size_t q0, std::size_t q1, double r
       // NormalThorntonNing::eval on R* = R, or NormalHertz::eval on R* = R, m* = m
       V fn, a;
       if (pw.normal == PaperNormal::kHertz) {
-        hertz_normal(delta, r, splat(1.0) / load_idx(p.inv_m, ci), vn, pw, fn, a);
+        hertz_normal(delta, r, splat(1.0) / load_idx(p.inv_m, ci), vn, pw.e_star, pw.beta, fn, a);
       } else {
         const ThorntonNing tn = thornton_ning(delta, r, load_idx(hb + L.delta_max, ci, S),
                                               load_idx(hb + L.r_p, ci, S), load_idx(hb + L.delta_p, ci, S), pw, touch_m);
