@@ -6,11 +6,14 @@ target_link_libraries(dem_tests PRIVATE demcore GTest::gtest_main)
 target_compile_definitions(dem_tests PRIVATE DEM_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
                                              DEM_BINARY="$<TARGET_FILE:dem>")
 add_dependencies(dem_tests dem)
-gtest_discover_tests(dem_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+# PROCESSORS 2: many tests run the engine on two OpenMP threads, and two of them side by side on
+# a two-core host (ctest -j2) leave threads spinning at barriers for a partner that is not
+# running: a 2 s test took over 600 s so. Each test holds both cores instead.
+gtest_discover_tests(dem_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 PROCESSORS 2)
 # The engine-level tests once more on the scalar path (DEM_SIMD=scalar: no lane kernel), so a
 # machine whose widest target runs them above still catches a break of the scalar loops. The
 # lane kernels themselves are checked against the scalar law on every target the machine has
 # (Lanes.*, Kick.*).
 gtest_discover_tests(dem_tests TEST_PREFIX "scalar_path."
   TEST_FILTER "Bond*:Capillary*:ChungOoi*:EnergyClosedBox*:Hard*:Rolling*:ThorntonNing*:Laws/QuarterTurn*"
-  DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 ENVIRONMENT DEM_SIMD=scalar)
+  DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 PROCESSORS 2 ENVIRONMENT DEM_SIMD=scalar)
