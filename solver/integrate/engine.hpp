@@ -136,7 +136,9 @@ class Engine final : public EngineBase {
 
   // engine_gather.hpp
   void gather(System& s);
+  template <bool kSkipIdle = false>
   [[gnu::always_inline]] void gather_one(System& s, std::size_t i);
+  template <bool kSkipIdle = false>
   void gather_deferred(System& s, std::size_t t, std::size_t nt);
   void apply_moments(System& s, Real dt);
 
@@ -227,6 +229,7 @@ class Engine final : public EngineBase {
   std::vector<std::vector<Index>> apart_;  // per thread: pairs apart but active (bridge laws in lanes)
   std::vector<std::size_t> acting_;        // per thread: pairs that acted in the last bridge-law lane pass
   bool gathered_ = false;                  // the pair pass gathered the particle forces
+  bool sparse_ = false;                    // under a quarter of the listed pairs acted last step
   std::vector<std::vector<Index>> deferred_;  // per thread: particles gathered after the barrier
 };
 

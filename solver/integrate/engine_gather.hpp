@@ -13,28 +13,47 @@ namespace dem {
 /// Its pairs are shared out in dynamic chunks (a forming bed holds the contacts in a few
 /// rows: a static split left one thread idle at the barrier); the gather keeps the static
 /// split of the kicks, so each particle's force stays in the cache of the core that kicks
-/// it (a dynamic gather slowed the dense stages).
+/// it (a dynamic gather slowed the dense stages). Where under a quarter of the listed pairs
+/// act (sparse_: a forming or loose bed) it reads only the pairs that do (gather_one<true>).
 template <class Law>
 inline void Engine<Law>::gather(System& s) {
   const std::size_t n = s.p.size();
   if constexpr (Law::kMoments) roll_.resize(n);
-  parallel_for(n, [&](std::size_t i) { gather_one(s, i); });
+  if (sparse_)
+    parallel_for(n, [&](std::size_t i) { gather_one<true>(s, i); });
+  else
+    parallel_for(n, [&](std::size_t i) { gather_one<false>(s, i); });
 }
 
 /// Weight + pair forces (and torques, rolling moments) of particle i: its pairs as first,
 /// then as second, each ascending. The order is the list's alone, never the threads'.
+/// kSkipIdle: leave out the pairs that do not act (active_ 0). That saves reading their slots
+/// where most pairs are idle (early in a fill: 15 % of a one-thread step) and costs a
+/// mispredicted branch a pair where about half act (the dense benchmark: 28 % slower), hence
+/// the pass's choice (sparse_). Their slots hold zeros (a pair
+/// zeroes them the step it stops acting, a build zeroes all), and adding a zero never changes
+/// a sum that starts at the weight or at +0 (the weight has no -0: System::gravity is built as
+/// 0 - g): in round-to-nearest only -0 + -0 (or -0 - +0) gives -0, so these sums are never -0
+/// and x + (+-0) = x. The same bits either way.
 template <class Law>
+template <bool kSkipIdle>
 [[gnu::always_inline]] inline void Engine<Law>::gather_one(System& s, std::size_t i) {
   Particles& p = s.p;
   Vec3 f = p.m[i] * s.gravity;
   Vec3 arm = Vec3::Zero(), mom = Vec3::Zero();
   for (Index k = list_.first_start[i]; k < list_.first_start[i + 1]; ++k) {
+    if constexpr (kSkipIdle) {
+      if (!active_[k]) continue;
+    }
     f += fpair_[k];
     if constexpr (Law::kTorque) arm += arm_[k];
     if constexpr (Law::kMoments) mom += mi_[k];
   }
   for (Index q = list_.second_start[i]; q < list_.second_start[i + 1]; ++q) {
     const Index k = list_.second_pair[q];
+    if constexpr (kSkipIdle) {
+      if (!active_[k]) continue;
+    }
     f -= fpair_[k];
     if constexpr (Law::kTorque) arm += arm_[k];
     if constexpr (Law::kMoments) mom += mj_[k];
@@ -47,13 +66,14 @@ template <class Law>
 /// After the barrier of a pass by rows: thread t of nt gathers its even share of the particles
 /// every thread deferred (those with a pair in another thread's rows).
 template <class Law>
+template <bool kSkipIdle>
 inline void Engine<Law>::gather_deferred(System& s, std::size_t t, std::size_t nt) {
   std::size_t total = 0;
   for (std::size_t u = 0; u < nt; ++u) total += deferred_[u].size();
   std::size_t from = total * t / nt, to = total * (t + 1) / nt, base = 0;
   for (std::size_t u = 0; u < nt && from < to; ++u) {
     const std::vector<Index>& d = deferred_[u];
-    for (; from < to && from - base < d.size(); ++from) gather_one(s, std::size_t(d[from - base]));
+    for (; from < to && from - base < d.size(); ++from) gather_one<kSkipIdle>(s, std::size_t(d[from - base]));
     base += d.size();
   }
 }

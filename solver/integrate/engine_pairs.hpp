@@ -32,6 +32,7 @@ inline void Engine<Law>::pair_pass(System& s, Real dt) {
   }
   if constexpr (Law::kReachesBeyondContact) {
     gathered_ = false;
+    sparse_ = false;
     parallel_for_dynamic(np, 1024, [&](std::size_t k) {
       if (touching(p, k))
         contact_pair(p, k, dt);
@@ -150,6 +151,8 @@ inline bool Engine<Law>::bridge_lane_pass(System& s, Real dt) {
   std::size_t acted = 0;
   for (std::size_t u = 0; u < nthreads; ++u) acted += acting_[u], acting_[u] = 0;
   const bool by_rows = nthreads == 1 || 2 * acted >= np;
+  sparse_ = 4 * acted < np;  // the gather reads the acting pairs only (gather_one<true>)
+  const bool sparse = sparse_;
   auto chunk = [&](std::size_t t, std::size_t k0, std::size_t k1, const simd::Touching& tb, Index* apart) {
     std::size_t n_apart = 0;
     const std::size_t n_touch = simd::sweep_bridged(k0, k1, pa.x, pl, active_.data(), tb, 0, apart, n_apart);
@@ -183,14 +186,14 @@ inline bool Engine<Law>::bridge_lane_pass(System& s, Real dt) {
         for (; next < phi && std::size_t(list_.first_start[next + 1]) <= end; ++next) {
           const Index s0 = list_.second_start[next];
           if (s0 == list_.second_start[next + 1] || std::size_t(list_.second_pair[s0]) >= lo)
-            gather_one(s, next);
+            sparse ? gather_one<true>(s, next) : gather_one<false>(s, next);
           else
             later.push_back(Index(next));
         }
       }
       for (; next < phi; ++next) later.push_back(Index(next));  // rows without pairs past hi
 #pragma omp barrier
-      gather_deferred(s, t, nt);
+      sparse ? gather_deferred<true>(s, t, nt) : gather_deferred<false>(s, t, nt);
     }
   });
   return by_rows;

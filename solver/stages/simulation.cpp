@@ -51,7 +51,7 @@ Simulation::Simulation(Scene scene, RunOptions opt) : scene_(std::move(scene)), 
   reach_ = reach;
   engine_ = make_engine(lc, pp_, pw_, scene_.skin, reach);
   sys_.walls.die_radius = 0.5 * scene_.die_diameter;
-  sys_.gravity = Vec3(0, 0, -scene_.gravity);
+  sys_.gravity = Vec3(0, 0, 0.0 - scene_.gravity);  // +0 without gravity, never -0 (gather_one)
   if (!scene_.from_file.empty()) load_file(scene_.from_file);
   for (const StageSpec& st : scene_.stages) stages_.push_back(make_stage(st));
 }
@@ -153,7 +153,7 @@ bool Simulation::begin_stage(const Stage& stage, RunRecord& rec) {
   sys_.p.set_mass(scene_.particle.density, s);
   engine_->masses_changed(sys_);
   sys_.local_damping = stage.local_damping();
-  sys_.gravity = Vec3(0, 0, -scene_.gravity * stage.gravity_scale());
+  sys_.gravity = Vec3(0, 0, 0.0 - scene_.gravity * stage.gravity_scale());
   sys_.walls.top_vz = 0;
   StageContext ctx(*this, rec);
   stage.begin(ctx);
