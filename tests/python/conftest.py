@@ -9,6 +9,16 @@ REPO = Path(__file__).resolve().parents[2]
 DEM = REPO / "build" / "dem"
 sys.path.insert(0, str(REPO / "figures"))
 
+
+@pytest.fixture(autouse=True)
+def _close_figures():
+    """The figure tests build figures and keep them: close them after each test (matplotlib
+    warns past 20 open figures, and each holds its memory until the session ends)."""
+    yield
+    if "matplotlib.pyplot" in sys.modules:
+        sys.modules["matplotlib.pyplot"].close("all")
+
+
 # Small enough to run in seconds, large enough for a few layers in the die and for the
 # compaction to pass the packings of stages A and B.
 TINY_SCENE = """\
