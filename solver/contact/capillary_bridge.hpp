@@ -15,6 +15,7 @@
 #include <cmath>
 
 #include "contact/normal_hertz.hpp"
+#include "core/cbrt.hpp"
 
 namespace dem {
 
@@ -48,7 +49,7 @@ struct CapillaryPendular {
   }
 
   static Real rupture_gap(const Params& p, Real volume) {
-    return (1 + 0.5 * p.theta) * std::cbrt(volume);
+    return (1 + 0.5 * p.theta) * dem::cbrt(volume);
   }
 
   /// Largest rupture gap in a scene: how far the neighbour search must reach.

@@ -12,6 +12,7 @@
 #include <cmath>
 
 #include "contact/normal_hertz.hpp"
+#include "core/cbrt.hpp"
 
 namespace dem {
 
@@ -54,7 +55,7 @@ struct NormalThorntonNing {
         // a_max = a; the unloading curve through (delta_max, F_max)
         h.r_p = 4.0 * p.e_star * a * a * a / (3.0 * r.fn);
         const Real x = 3.0 * r.fn / (4.0 * p.e_star * std::sqrt(h.r_p));
-        h.delta_p = d - std::cbrt(x * x);
+        h.delta_p = d - dem::cbrt(x * x);
         r.energy = 0.4 * r.fn * (d - h.delta_p);
       }
       h.delta_max = d;

@@ -34,6 +34,10 @@ std::size_t width();
 /// Whether a lane kernel runs (the active target is not "scalar").
 inline bool lanes() { return active() != Target::kScalar; }
 
+/// dem::cbrt (core/cbrt.hpp) of x[0, n) to out, a register at a time on the active target: the
+/// lane form the Thornton-Ning kernel takes, for the tests to compare with the scalar one.
+void cbrt_lanes(const double* x, double* out, std::size_t n);
+
 /// The most pairs a kernel writes past the last touching one (TouchBuf's slack).
 inline constexpr int kMaxWidth = 8;
 

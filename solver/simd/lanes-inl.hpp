@@ -15,6 +15,7 @@
 #include <cstdint>
 #include <cstring>
 
+#include "core/cbrt.hpp"
 #include "simd/dispatch.hpp"
 
 HWY_BEFORE_NAMESPACE();
@@ -43,6 +44,36 @@ HWY_INLINE unsigned bits(M m) {
   hn::StoreMaskBits(D(), m, b);
   return unsigned(b[0]);
 #endif
+}
+
+/// dem::cbrt (core/cbrt.hpp) per lane, the same bits, for the lanes holding a positive normal
+/// double; `other` gets the lanes that do not (zero, subnormal, negative, infinite, NaN), whose
+/// result here is meaningless: the caller takes dem::cbrt for those. frexp and ldexp are exact
+/// bit moves for such lanes (the root's exponent third q is within -341..341, 2^q normal); the
+/// exponent, its third and its remainder are exact in doubles (|xe| <= 1024, so trunc(xe / 3) is
+/// C's xe / 3). Integers go to and from doubles through 2^52 (k + 2^52 has k in its low bits):
+/// only logical shifts and double compares, which AVX2 has for 64-bit lanes.
+HWY_INLINE V cbrt(V x, M& other) {
+  const hn::RebindToUnsigned<D> du;
+  using VU = hn::Vec<decltype(du)>;
+  const V two52 = splat(4503599627370496.0);  // 2^52
+  const VU xb = hn::BitCast(du, x);
+  // the biased exponent with the sign bit above it (0..4095), as a double
+  const V eb = hn::BitCast(D(), hn::Or(hn::ShiftRight<52>(xb), hn::BitCast(du, two52))) - two52;
+  other = hn::Or(hn::Eq(eb, zero()), hn::Gt(eb, splat(2046.0)));
+  const V xm = hn::BitCast(D(), hn::Or(hn::And(xb, hn::Set(du, 0x000FFFFFFFFFFFFFull)), hn::Set(du, 1022ull << 52)));
+  const V xe = eb - splat(1022.0);
+  const V q = hn::Trunc(xe / splat(3.0));
+  const V r = xe - splat(3.0) * q;  // xe % 3, in -2..2
+  const V factor = select(hn::Eq(r, splat(-2.0)), splat(1.0 / kSqrCbrt2),
+                          select(hn::Eq(r, splat(-1.0)), splat(1.0 / kCbrt2),
+                                 select(hn::Eq(r, zero()), splat(1.0),
+                                        select(hn::Eq(r, splat(1.0)), splat(kCbrt2), splat(kSqrCbrt2)))));
+  V ym;
+  DEM_CBRT_CORE(V, splat, xm, factor, ym);
+  // ldexp(ym, q): 2^q from its biased exponent q + 1023 (0 in the lanes of `other`)
+  const VU qb = hn::BitCast(du, select(other, zero(), q) + splat(1023.0) + two52);
+  return ym * hn::BitCast(D(), hn::ShiftLeft<52>(qb));
 }
 
 struct V3 {

@@ -4,9 +4,9 @@
 // tangential form (TangentialMindlinIncremental::eval) instead, another rolling slot or no bridge; compiled per x86-64 target like simd/kernels.cpp, whose rules it keeps:
 // each lane does the scalar law's IEEE operations in the scalar order (NormalThorntonNing::eval,
 // TangentialMindlinPaper::eval, RollingConstantTorque::eval, CapillaryPendular::eval and
-// ContactLaw::eval's composition), each branch computed on both sides and selected. The two
-// rare branches with a cube root (a contact that yields, a bridge that forms) call the scalar
-// library function per lane that takes them: the same function the scalar law calls.
+// ContactLaw::eval's composition), each branch computed on both sides and selected. The cube
+// root of a contact that yields is the solver's own (core/cbrt.hpp), in lanes with its bits;
+// a bridge that forms (rare) calls the scalar law's function per lane that takes it.
 #undef HWY_TARGET_INCLUDE
 #define HWY_TARGET_INCLUDE "simd/paper_kernels.cpp"
 #include <hwy/foreach_target.h>  // IWYU pragma: keep
@@ -93,8 +93,8 @@ HWY_INLINE V3 neg(const V3& a) { return {hn::Neg(a.x), hn::Neg(a.y), hn::Neg(a.z
 
 /// NormalThorntonNing::eval, per lane, from the overlap, R* and the stored delta_max, R_p and
 /// delta_p: F_n, the contact radius, whether the lane loads on its virgin curve and, for those
-/// lanes, the new R_p and delta_p. The cube root of a lane that yields (only lanes in `take`) is
-/// the scalar library's.
+/// lanes, the new R_p and delta_p. The cube root of the lanes that yield (only lanes in `take`)
+/// is dem::cbrt's, in lanes.
 struct ThorntonNing {
   V fn, a, r_p, delta_p;
   M virgin;
@@ -112,14 +112,21 @@ HWY_INLINE ThorntonNing thornton_ning(V delta, V r_star, V dm, V rp_old, V dp_ol
     const V fn_pl = splat(pp.k_fy) * r_star * r_star + splat(kPi) * splat(pp.p_y) * r_star * (delta - dy);
     const V rp_pl = splat(4.0) * e_star * a_v * a_v * a_v / (splat(3.0) * fn_pl);
     const V x = splat(3.0) * fn_pl / (splat(4.0) * e_star * sqrt(rp_pl));
-    HWY_ALIGN double x2[kN];
-    hn::Store(x * x, D(), x2);
-    const unsigned yb = bits(yields);
-    for (std::size_t l = 0; l < kN; ++l)
-      if ((yb >> l) & 1u) x2[l] = std::cbrt(x2[l]);
+    const V x2 = x * x;
+    M odd;
+    V root = cbrt(x2, odd);
+    if (const unsigned ob = bits(hn::And(odd, yields))) {  // no yielding contact has one
+      HWY_ALIGN double r2[kN];
+      hn::Store(x2, D(), r2);
+      HWY_ALIGN double rr[kN];
+      hn::Store(root, D(), rr);
+      for (std::size_t l = 0; l < kN; ++l)
+        if ((ob >> l) & 1u) rr[l] = dem::cbrt(r2[l]);
+      root = hn::Load(D(), rr);
+    }
     fn_v = select(elastic, fn_el, fn_pl);
     rp_v = select(elastic, zero(), rp_pl);
-    dp_v = select(elastic, zero(), delta - hn::Load(D(), x2));
+    dp_v = select(elastic, zero(), delta - root);
   }
   // elastic unloading / reloading on the (R_p, delta_p) curve; inside the dent no force
   const V rp_u = select(hn::Gt(rp_old, zero()), rp_old, r_star);
@@ -486,6 +493,20 @@ std::size_t PaperDie(const Index* cand, std::size_t q0, std::size_t q1, double r
   return q;
 }
 
+// ---- the cube root, a batch at a time (the tests compare it with dem::cbrt) ----------------------
+
+void CbrtLanes(const double* x, double* out, std::size_t n) {
+  std::size_t k = 0;
+  for (; k + kN <= n; k += kN) {
+    M odd;
+    hn::StoreU(cbrt(hn::LoadU(D(), x + k), odd), D(), out + k);
+    const unsigned ob = bits(odd);
+    for (std::size_t l = 0; l < kN; ++l)
+      if ((ob >> l) & 1u) out[k + l] = dem::cbrt(x[k + l]);
+  }
+  for (; k < n; ++k) out[k] = dem::cbrt(x[k]);
+}
+
 }  // namespace dem::simd::HWY_NAMESPACE
 HWY_AFTER_NAMESPACE();
 
@@ -496,6 +517,9 @@ HWY_EXPORT(SweepBridged);
 HWY_EXPORT(PaperPairs);
 HWY_EXPORT(PaperApart);
 HWY_EXPORT(PaperDie);
+HWY_EXPORT(CbrtLanes);
+
+void cbrt_lanes(const double* x, double* out, std::size_t n) { HWY_DYNAMIC_DISPATCH(CbrtLanes)(x, out, n); }
 
 std::size_t sweep_bridged(std::size_t k0, std::size_t k1, const double* x, const PairArrays& list,
                           const std::uint8_t* active, const Touching& out, std::size_t n_touch, Index* apart,
