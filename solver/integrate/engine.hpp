@@ -128,7 +128,7 @@ class Engine final : public EngineBase {
 
   // engine_pairs.hpp
   void pair_pass(System& s, Real dt);
-  bool bridge_lane_pass(System& s, Real dt);
+  void bridge_lane_pass(System& s, Real dt);
   std::size_t row_split(std::size_t k) const;
   [[gnu::always_inline]] bool touching(const Particles& p, std::size_t k) const;
   [[gnu::always_inline]] void apart_pair(const Particles& p, std::size_t k);

@@ -8,21 +8,16 @@
 
 namespace dem {
 
-/// Per particle, in the list's fixed order: weight + pair forces and torques. Only the
-/// one-sweep pair pass (laws with bridges) needs it; the two-sweep pass gathers as it goes.
-/// Its pairs are shared out in dynamic chunks (a forming bed holds the contacts in a few
-/// rows: a static split left one thread idle at the barrier); the gather keeps the static
-/// split of the kicks, so each particle's force stays in the cache of the core that kicks
-/// it (a dynamic gather slowed the dense stages). Where under a quarter of the listed pairs
-/// act (sparse_: a forming or loose bed) it reads only the pairs that do (gather_one<true>).
+/// Per particle, in the list's fixed order: weight + pair forces and torques. Only the scalar
+/// one-sweep pass of a law with bridges needs it (no lane form, or DEM_SIMD=scalar); the lane
+/// passes gather as they go. Its pairs are shared out in dynamic chunks; the gather keeps the
+/// static split of the kicks, so each particle's force stays in the cache of the core that
+/// kicks it (a dynamic gather slowed the dense stages).
 template <class Law>
 inline void Engine<Law>::gather(System& s) {
   const std::size_t n = s.p.size();
   if constexpr (Law::kMoments) roll_.resize(n);
-  if (sparse_)
-    parallel_for(n, [&](std::size_t i) { gather_one<true>(s, i); });
-  else
-    parallel_for(n, [&](std::size_t i) { gather_one<false>(s, i); });
+  parallel_for(n, [&](std::size_t i) { gather_one<false>(s, i); });
 }
 
 /// Weight + pair forces (and torques, rolling moments) of particle i: its pairs as first,

@@ -26,7 +26,8 @@ inline void Engine<Law>::pair_pass(System& s, Real dt) {
   // the paper's law and its variants in lanes, dry ones too: one sweep
   if constexpr (BridgeLaneKernel<Law>::kAvailable) {
     if (simd::lanes() && BridgeLaneKernel<Law>::usable(pp_)) {
-      gathered_ = bridge_lane_pass(s, dt);
+      bridge_lane_pass(s, dt);
+      gathered_ = true;
       return;
     }
   }
@@ -121,17 +122,19 @@ inline void Engine<Law>::pair_pass(System& s, Real dt) {
   }
 }
 
-/// The pair pass of a law with bridges in lanes. Each chunk of kBridgeChunk listed pairs is
-/// swept (touching / apart but active), its touching pairs go through the lane kernel in full
-/// batches and the rest through the scalar law, its apart ones likewise. Where most listed
-/// pairs act (a dense bed) the threads take whole rows and gather each particle as soon as its
-/// pairs are done, as the two-sweep pass does (the pair forces, lever arms and moments are
-/// still in cache); in a forming bed the contacts sit in a few rows, so the chunks are shared
-/// out dynamically and gathered after. Each pair writes its own slot and the gather's order
-/// is the list's: neither the choice, the chunks nor the threads change a bit.
-/// Returns whether it gathered.
+/// The pair pass of a law with bridges in lanes. Each thread takes a run of whole rows (about
+/// np/nt listed pairs, the particles of its rows), sweeps it chunk by chunk of kBridgeChunk
+/// pairs (touching / apart but active), puts each chunk's touching pairs through the lane kernel
+/// in full batches and the rest through the scalar law, its apart ones likewise, and gathers
+/// each particle as soon as its pairs are done (the pair forces, lever arms and moments are
+/// still in cache); a particle with a pair in another thread's rows is gathered after the
+/// barrier. Each pair writes its own slot and the gather's order is the list's: neither the
+/// chunks nor the threads change a bit. Whole rows also in a loose or forming bed, whose
+/// contacts sit in a few rows: sharing the chunks out dynamically instead balanced the contacts
+/// but sent each chunk's particles to whichever core took it, and was slower at every stage of
+/// the paper's fill (docs/performance.md).
 template <class Law>
-inline bool Engine<Law>::bridge_lane_pass(System& s, Real dt) {
+inline void Engine<Law>::bridge_lane_pass(System& s, Real dt) {
   const Particles& p = s.p;
   const std::size_t np = list_.size();
   const std::size_t nthreads = std::size_t(omp_get_max_threads());
@@ -147,10 +150,9 @@ inline bool Engine<Law>::bridge_lane_pass(System& s, Real dt) {
   const simd::PaperState ps{reinterpret_cast<double*>(hist_.data()), reinterpret_cast<double*>(fpair_.data()),
                             reinterpret_cast<double*>(arm_.data()), reinterpret_cast<double*>(mi_.data()),
                             reinterpret_cast<double*>(mj_.data()), active_.data(), list_.m_star.data()};
-  // the pairs that acted last step, against the listed ones, choose the split
+  // the pairs that acted last step, against the listed ones, choose the gather's form
   std::size_t acted = 0;
   for (std::size_t u = 0; u < nthreads; ++u) acted += acting_[u], acting_[u] = 0;
-  const bool by_rows = nthreads == 1 || 2 * acted >= np;
   sparse_ = 4 * acted < np;  // the gather reads the acting pairs only (gather_one<true>)
   const bool sparse = sparse_;
   auto chunk = [&](std::size_t t, std::size_t k0, std::size_t k1, const simd::Touching& tb, Index* apart) {
@@ -166,37 +168,29 @@ inline bool Engine<Law>::bridge_lane_pass(System& s, Real dt) {
     const simd::Touching tb = touching_[t].fit(kBridgeChunk);
     std::vector<Index>& apart = apart_[t];
     apart.resize(kBridgeChunk + simd::kMaxWidth);  // the sweep writes a batch past the last
-    if (!by_rows) {
-      const std::size_t chunks = (np + kBridgeChunk - 1) / kBridgeChunk;
-#pragma omp for schedule(dynamic, 1)
-      for (std::size_t c = 0; c < chunks; ++c)
-        chunk(t, c * kBridgeChunk, std::min(np, (c + 1) * kBridgeChunk), tb, apart.data());
-    } else {
-      // each thread a run of whole rows (particles [plo, phi)), about np/nt pairs
-      const std::size_t plo = t == 0 ? 0 : row_split(np * t / nt);
-      const std::size_t phi = t + 1 == nt ? p.size() : row_split(np * (t + 1) / nt);
-      const std::size_t lo = list_.first_start[plo], hi = list_.first_start[phi];
-      std::vector<Index>& later = deferred_[t];
-      later.clear();
-      std::size_t next = plo;  // particles [plo, next) are gathered or deferred
-      for (std::size_t k = lo; k < hi; k += kBridgeChunk) {
-        const std::size_t end = std::min(hi, k + kBridgeChunk);
-        chunk(t, k, end, tb, apart.data());
-        // particle i is done when its row is: its pairs as second lie in earlier rows
-        for (; next < phi && std::size_t(list_.first_start[next + 1]) <= end; ++next) {
-          const Index s0 = list_.second_start[next];
-          if (s0 == list_.second_start[next + 1] || std::size_t(list_.second_pair[s0]) >= lo)
-            sparse ? gather_one<true>(s, next) : gather_one<false>(s, next);
-          else
-            later.push_back(Index(next));
-        }
+    // each thread a run of whole rows (particles [plo, phi)), about np/nt pairs
+    const std::size_t plo = t == 0 ? 0 : row_split(np * t / nt);
+    const std::size_t phi = t + 1 == nt ? p.size() : row_split(np * (t + 1) / nt);
+    const std::size_t lo = list_.first_start[plo], hi = list_.first_start[phi];
+    std::vector<Index>& later = deferred_[t];
+    later.clear();
+    std::size_t next = plo;  // particles [plo, next) are gathered or deferred
+    for (std::size_t k = lo; k < hi; k += kBridgeChunk) {
+      const std::size_t end = std::min(hi, k + kBridgeChunk);
+      chunk(t, k, end, tb, apart.data());
+      // particle i is done when its row is: its pairs as second lie in earlier rows
+      for (; next < phi && std::size_t(list_.first_start[next + 1]) <= end; ++next) {
+        const Index s0 = list_.second_start[next];
+        if (s0 == list_.second_start[next + 1] || std::size_t(list_.second_pair[s0]) >= lo)
+          sparse ? gather_one<true>(s, next) : gather_one<false>(s, next);
+        else
+          later.push_back(Index(next));
       }
-      for (; next < phi; ++next) later.push_back(Index(next));  // rows without pairs past hi
-#pragma omp barrier
-      sparse ? gather_deferred<true>(s, t, nt) : gather_deferred<false>(s, t, nt);
     }
+    for (; next < phi; ++next) later.push_back(Index(next));  // rows without pairs past hi
+#pragma omp barrier
+    sparse ? gather_deferred<true>(s, t, nt) : gather_deferred<false>(s, t, nt);
   });
-  return by_rows;
 }
 
 /// The first particle whose row starts at or after pair k (rows are contiguous, by i).

@@ -97,7 +97,7 @@ inline void Engine<Law>::forces(System& s, Real dt) {
   t0 = omp_get_wtime();
   times_.pairs += t0 - t1;
   if constexpr (Law::kReachesBeyondContact || BridgeLaneKernel<Law>::kAvailable) {
-    if (!gathered_) gather(s);  // the one-sweep passes by dynamic chunks gather after
+    if (!gathered_) gather(s);  // the scalar one-sweep pass gathers after
   }
   wall_pass(s, dt);
   if constexpr (Law::kMoments) apply_moments(s, dt);

@@ -491,7 +491,7 @@ namespace {
 template <class L>
 void check_engine_pairs() {
   // 48 um: a squeezed bed, most listed pairs act (rows and a fused gather on 2 threads);
-  // 57 um: a loose one, few act (dynamic chunks, the gather after)
+  // 57 um: a loose one, few act (the gather reads the acting pairs only)
   for (Real spacing : {48e-6, 57e-6}) {
     dem::simd::force(dem::simd::Target::kScalar);
     const dem::System ref = run_engine<ScalarOf<L>>(1, 600, spacing);
