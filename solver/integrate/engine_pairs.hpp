@@ -42,7 +42,7 @@ inline void Engine<Law>::pair_pass(System& s, Real dt) {
     });
   } else {
     gathered_ = true;
-    const std::size_t nthreads = std::size_t(omp_get_max_threads());
+    const std::size_t nthreads = team_size();
     if (touching_.size() < nthreads) touching_.resize(nthreads);
     if (deferred_.size() < nthreads) deferred_.resize(nthreads);
     if constexpr (Law::kMoments) roll_.resize(p.size());
@@ -116,7 +116,7 @@ inline void Engine<Law>::pair_pass(System& s, Real dt) {
         gather_done(done);
       }
       gather_done(hi);
-#pragma omp barrier
+      team_barrier();
       gather_deferred(s, t, nt);
     });
   }
@@ -137,7 +137,7 @@ template <class Law>
 inline void Engine<Law>::bridge_lane_pass(System& s, Real dt) {
   const Particles& p = s.p;
   const std::size_t np = list_.size();
-  const std::size_t nthreads = std::size_t(omp_get_max_threads());
+  const std::size_t nthreads = team_size();
   if (touching_.size() < nthreads) touching_.resize(nthreads);
   if (deferred_.size() < nthreads) deferred_.resize(nthreads);
   if (apart_.size() < nthreads) apart_.resize(nthreads);
@@ -188,7 +188,7 @@ inline void Engine<Law>::bridge_lane_pass(System& s, Real dt) {
       }
     }
     for (; next < phi; ++next) later.push_back(Index(next));  // rows without pairs past hi
-#pragma omp barrier
+    team_barrier();
     sparse ? gather_deferred<true>(s, t, nt) : gather_deferred<false>(s, t, nt);
   });
 }

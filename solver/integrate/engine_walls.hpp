@@ -49,7 +49,7 @@ inline void Engine<Law>::wall_pass(System& s, Real dt) {
                      : w == Walls::kBottom ? wall_block<Walls::kBottom>(s, q0, q1, dt)
                                            : wall_block<Walls::kTop>(s, q0, q1, dt);
       }
-#pragma omp barrier
+      team_barrier();
     }
   });
   WallLoads loads;

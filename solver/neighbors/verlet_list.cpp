@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cmath>
 #include <numeric>
 
@@ -13,14 +14,19 @@ bool VerletList::needs_rebuild(const Particles& p) const {
   if (x_build_.size() != p.size()) return true;
   const Real lim2 = 0.25 * skin_ * skin_;
   const std::size_t n = p.size();
-  int flag = 0;
   if (!threaded()) {
+    int flag = 0;
     for (std::size_t k = 0; k < n; ++k) flag |= (p.x[k] - x_build_[k]).squaredNorm() > lim2;
     return flag != 0;
   }
-#pragma omp parallel for schedule(static) reduction(| : flag)
-  for (std::size_t k = 0; k < n; ++k) flag |= (p.x[k] - x_build_[k]).squaredNorm() > lim2;
-  return flag != 0;
+  std::atomic<int> any{0};
+  team([&](std::size_t t, std::size_t nt) {
+    int flag = 0;
+    for (std::size_t k = n * t / nt, end = n * (t + 1) / nt; k < end; ++k)
+      flag |= (p.x[k] - x_build_[k]).squaredNorm() > lim2;
+    if (flag) any.store(1, std::memory_order_relaxed);
+  });
+  return any.load(std::memory_order_relaxed) != 0;
 }
 
 void VerletList::refresh_masses(const Particles& p, PairList& out) {

@@ -6,7 +6,7 @@ target_link_libraries(dem_tests PRIVATE demcore GTest::gtest_main)
 target_compile_definitions(dem_tests PRIVATE DEM_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
                                              DEM_BINARY="$<TARGET_FILE:dem>")
 add_dependencies(dem_tests dem)
-# PROCESSORS 2: many tests run the engine on two OpenMP threads, and two of them side by side on
+# PROCESSORS 2: many tests run the engine on two threads, and two of them side by side on
 # a two-core host (ctest -j2) leave threads spinning at barriers for a partner that is not
 # running: a 2 s test took over 600 s so. Each test holds both cores instead.
 gtest_discover_tests(dem_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 PROCESSORS 2)
