@@ -3,8 +3,8 @@
 // regions and barriers; libgomp wakes its threads for each with a futex system call, even when
 // they are spinning, and a system call costs microseconds on these virtual machines: in the
 // paper's fill at two threads a sixth of the cores' time went to waiting (perf). The team's
-// threads spin briefly on an atomic between regions and only then sleep (std::atomic::wait), so
-// a region starts and a barrier passes without a system call. With one thread a loop runs
+// threads wait on an atomic (core/team.cpp: spin, then yield the core, then sleep on it), so a
+// region starts and a barrier passes without a system call. With one thread a loop runs
 // directly on the calling thread. Either way thread t of nt does the same work in the same
 // order, so the bits are the same. The thread count is OpenMP's (omp_set_num_threads,
 // OMP_NUM_THREADS), which is all that the solver takes from OpenMP besides its clock.
@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cstddef>
+#include <type_traits>
 
 namespace dem {
 

@@ -14,12 +14,7 @@ bool VerletList::needs_rebuild(const Particles& p) const {
   if (x_build_.size() != p.size()) return true;
   const Real lim2 = 0.25 * skin_ * skin_;
   const std::size_t n = p.size();
-  if (!threaded()) {
-    int flag = 0;
-    for (std::size_t k = 0; k < n; ++k) flag |= (p.x[k] - x_build_[k]).squaredNorm() > lim2;
-    return flag != 0;
-  }
-  std::atomic<int> any{0};
+  std::atomic<int> any{0};  // team() runs one thread on the caller
   team([&](std::size_t t, std::size_t nt) {
     int flag = 0;
     for (std::size_t k = n * t / nt, end = n * (t + 1) / nt; k < end; ++k)
