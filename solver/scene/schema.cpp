@@ -241,6 +241,11 @@ std::vector<KeySpec> build() {
                   "force / (pi D^2/4)."));
   v.push_back(num("stage.compress", "final_strain", "-", "0.08", 0, 0.9, true, false,
                   "Stop at this axial strain."));
+  v.push_back(num("stage.compress", "post_peak_fraction", "-", "0", 0, 1, false, true,
+                  "Stop once bonds have broken and the stress has fallen below this fraction "
+                  "of its peak (0 = run to final_strain). The strength, its strain and the bonds "
+                  "broken by the peak are the same bits as a run to final_strain whenever the "
+                  "peak comes before the stop."));
   v.push_back(num("stage.compress", "mass_scaling", "-", "1", 1, 1e16, false, false,
                   "Inertia factor s (the paper: none, 1)."));
   {

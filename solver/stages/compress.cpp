@@ -1,10 +1,14 @@
 // compress: unconfined compression. The punch is put on the compact's highest particle, then
-// moves down to final_strain; the peak stress is the compact's strength.
+// moves down to final_strain; the peak stress is the compact's strength. With post_peak_fraction
+// > 0 the stage stops sooner, once bonds have broken and the stress has fallen below that
+// fraction of its peak: a run whose readings are all taken at the peak (the strength, its strain,
+// the bonds broken by then) then ends with the same bits of them as one run to final_strain.
 #include <algorithm>
 #include <cmath>
 
 #include <fmt/format.h>
 
+#include "integrate/engine.hpp"
 #include "stages/simulation.hpp"
 
 namespace dem {
@@ -30,9 +34,17 @@ class Compress final : public Stage {
   std::vector<Real> snapshot_targets() const override { return spec().snapshot_strains; }
 
   StepCheck after_step(StageContext& c, long) const override {
+    StageRun& r = c.run();
     const Real e = c.loaded_step(spec().name);
     StepCheck k;
-    if (e >= spec().final_strain) k.stop = "final_strain";
+    if (e >= spec().final_strain) {
+      k.stop = "final_strain";
+    } else if (spec().post_peak_fraction > 0 && r.peak_stress > 0) {
+      const BondSet* b = c.engine().bonds();
+      const Real sigma = c.sys().loads.top / c.strain_area();
+      if (b && b->breaks().size() > r.breaks0 && sigma < spec().post_peak_fraction * r.peak_stress)
+        k.stop = "post_peak";
+    }
     k.progress = e / spec().final_strain;
     return k;
   }
@@ -47,6 +59,8 @@ class Compress final : public Stage {
     r.num_attrs["compact_radius"] = run.compact_radius;
     r.num_attrs["cross_section_compact"] = kPi * run.compact_radius * run.compact_radius;
     r.num_attrs["final_strain"] = spec().final_strain;
+    r.num_attrs["post_peak_fraction"] = spec().post_peak_fraction;
+    r.num_attrs["strain_reached"] = c.strain();
     r.num_attrs["strength"] = run.peak_stress;
     r.num_attrs["strain_at_peak"] = run.peak_strain;
     r.num_attrs["strain_rate"] = spec().velocity / h0;

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from conftest import TINY_BONDED_SCENE
-from test_solver_cli import FAST_SCENE, contents, dem_run, leftovers, run_dem, write_scene
+from test_solver_cli import (FAST_SCENE, attr_text, contents, dem_run, leftovers, run_dem,
+                             write_scene)
 
 # FAST_SCENE (60 particles) with plastic contacts, bonds of radius 0.68 min(R_i, R_j), and a weak
 # bond strength, so that bonds break in both modes within 10 % strain.
@@ -230,3 +231,45 @@ def test_bond_stage_needs_bonds(dem, tmp_path):
     proc, _, _ = dem_run(dem, tmp_path, text)
     assert proc.returncode == 2
     assert "a bond stage needs bonds.model = parallel" in proc.stderr
+
+
+
+def test_post_peak_stop_keeps_the_peak_readings_bit_identical(dem, tiny_bonded_run, tmp_path):
+    """post_peak_fraction ends the compression once bonds have broken and the stress has fallen
+    below that fraction of its peak: the run is the full run's first steps, so the strength, its
+    strain and the breaks up to the peak are the same bits, for fewer steps. The tiny compact
+    (180 particles) peaks at strain ~0.056 of 0.1 and falls to ~0.7 of its peak by ~0.06."""
+    text = TINY_BONDED_SCENE.replace("    final_strain: 0.1\n",
+                                     "    final_strain: 0.1\n    post_peak_fraction: 0.8\n")
+    assert text != TINY_BONDED_SCENE
+    scene = write_scene(tmp_path, text)
+    path = tmp_path / "post_peak.h5"
+    proc = run_dem(dem, "run", scene, "-o", path, "--quiet", "--threads", 1, timeout=300)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    with h5py.File(tiny_bonded_run) as full, h5py.File(path) as short:
+        a, b = full["timeseries/compress"], short["timeseries/compress"]
+        assert attr_text(a.attrs["stop_reason"]) == "final_strain"
+        assert attr_text(b.attrs["stop_reason"]) == "post_peak"
+        assert float(b.attrs["post_peak_fraction"]) == 0.8
+        assert float(a.attrs["post_peak_fraction"]) == 0.0
+        steps_full, steps_short = int(a.attrs["steps"]), int(b.attrs["steps"])
+        assert steps_short < 0.8 * steps_full, (steps_short, steps_full)
+        # the full run's peak comes before the short run's stop, so the peak readings agree
+        assert float(b.attrs["strain_at_peak"]) < float(b.attrs["strain_reached"]) < 0.1
+        assert float(a.attrs["strain_reached"]) >= 0.1
+        for key in ("strength", "strain_at_peak"):
+            assert a.attrs[key] == b.attrs[key], key
+        # the stop: bonds broke and the last stress is below 0.8 of the peak
+        assert b["stress"][-1] < 0.8 * float(b.attrs["strength"])
+        assert b["n_broken_tension"][-1] + b["n_broken_shear"][-1] > 0
+        # every sampled row of the short run is the full run's row, but the last (the stop)
+        n = b["step"].size - 1
+        assert a["step"][n - 1] < b["step"][n] < a["step"][n]
+        for name in ("step", "stress", "strain", "n_broken_tension", "n_broken_shear"):
+            assert np.array_equal(a[name][:n], b[name][:n]), name
+        # the break log up to the stop is the full run's
+        cut = full["bonds/breaks/step"][()] <= short["bonds/breaks/step"][()].max()
+        assert cut.sum() == short["bonds/breaks/step"].size > 0
+        for name in ("step", "i", "j", "mode", "sigma", "tau"):
+            assert np.array_equal(full[f"bonds/breaks/{name}"][()][cut],
+                                  short[f"bonds/breaks/{name}"][()]), name
