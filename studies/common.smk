@@ -328,11 +328,26 @@ def profile_seed(profile):
     return int(own if own is not None else config["scene"].get("seed", 1))
 
 
+def study_post_peak(profile):
+    """The post_peak_fraction of the study's compressions on `profile` (0: to final_strain).
+    Every output the study reads is taken at the peak, so a run that stops once the stress has
+    fallen past it reads the same bits as one to final_strain."""
+    own = AT_SCALE.get("post_peak_fraction") if at_scale(profile) else None
+    return float(own if own is not None else FIDELITY.get("post_peak_fraction", 0.0) or 0.0)
+
+
+def study_stop_sets(profile):
+    """The (key path, value) that makes a study run's compression stop after its peak."""
+    f = study_post_peak(profile)
+    return [(["stages", "compress", "post_peak_fraction"], f)] if f > 0 else []
+
+
 def fidelity_run_path(profile, control, factor, seed):
     """A setting's run; the profile's own setting with the profile's seed is the case run
-    itself (results/<profile>/case<N>/run.h5), not run twice."""
+    itself (results/<profile>/case<N>/run.h5), not run twice, unless the study's compressions
+    stop after their peak (the case run goes on to final_strain: its cost would not compare)."""
     c, p = fidelity_point(control, factor)
-    if c == "base" and int(seed) == profile_seed(profile):
+    if c == "base" and int(seed) == profile_seed(profile) and not study_post_peak(profile):
         return run_file(profile, str(FIDELITY["case"]))
     return f"{RESULTS}/{profile}/fidelity/{c}/{p}/seed{seed}/run.h5"
 
@@ -363,7 +378,7 @@ def fidelity_case(wildcards):
 
 
 def fidelity_sets(wildcards):
-    return [(["seed"], int(wildcards.seed))]
+    return [(["seed"], int(wildcards.seed))] + study_stop_sets(wildcards.profile)
 
 
 def fidelity_state(wildcards):
@@ -447,7 +462,7 @@ def ablation_rows(wildcards):
 
 
 def ablation_sets(wildcards):
-    return [(["seed"], int(wildcards.seed))] + [
+    return [(["seed"], int(wildcards.seed))] + study_stop_sets(wildcards.profile) + [
         (k.split("."), val) for k, val in ABLATION_VARIANTS[wildcards.variant].items()]
 
 

@@ -127,9 +127,14 @@ fidelity:
   # controls of the unconfined compression on the profile itself, every setting continuing its
   # seed's saved compaction. A control here takes the study's definition above, with its own
   # `factors` and `reference` where given.
+  # `post_peak_fraction` (here or in at_scale): the study's compressions stop once the stress has
+  # fallen below this fraction of its peak (past 1.25 times its strain, 1 % of the bonds broken:
+  # stage.compress.post_peak_*). Every output the study reads is taken at the peak, so they keep
+  # their bits. Not on smoke: a 300-particle curve can rise again (docs/accuracy-cost.md).
   at_scale:
     profile: paper
     seeds: [1, 2]
+    post_peak_fraction: 0.7   # 26 % fewer compression steps on case 1 (stop at strain 0.059)
     controls:
       compress_time_step: {factors: [0.5, 1.0, 2.0], reference: 0.5}
       punch_speed: {factors: [0.5, 1.0, 2.0], reference: 0.5}

@@ -274,6 +274,10 @@ Scene parse_scene(const std::string& text, const std::string& source) {
         s.max_steps = body.integer("max_steps");
         if (body.has("time_step_fraction")) s.dt_fraction = body.number("time_step_fraction");
         s.post_peak_fraction = body.number("post_peak_fraction");
+        if (s.type == "compress") {
+          s.post_peak_strain = body.number("post_peak_strain");
+          s.post_peak_broken = body.number("post_peak_broken");
+        }
         for (Real q : s.snapshot_strains)
           if (q >= s.final_strain)
             errs.push_back(fmt::format("{}.snapshot_strains: {:g} is not below final_strain = {:g}, "

@@ -30,6 +30,8 @@ struct StageSpec {
   Real dt_fraction = 0;  // compact, unload, compress: its own time-step fraction; 0 = the scene's
   // brazilian (also velocity, final_strain, mass_scaling, snapshot_strains, max_steps, dt_fraction)
   Real post_peak_fraction = 0.5;
+  Real post_peak_strain = 1.25;   // compress: the stop waits until strain >= this x strain at peak
+  Real post_peak_broken = 0.01;   // compress: ... and this fraction of its bonds has broken
 };
 
 struct Scene {

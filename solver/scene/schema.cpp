@@ -242,10 +242,17 @@ std::vector<KeySpec> build() {
   v.push_back(num("stage.compress", "final_strain", "-", "0.08", 0, 0.9, true, false,
                   "Stop at this axial strain."));
   v.push_back(num("stage.compress", "post_peak_fraction", "-", "0", 0, 1, false, true,
-                  "Stop once bonds have broken and the stress has fallen below this fraction "
-                  "of its peak (0 = run to final_strain). The strength, its strain and the bonds "
-                  "broken by the peak are the same bits as a run to final_strain whenever the "
-                  "peak comes before the stop."));
+                  "Stop once the stress has fallen below this fraction of its peak, the strain "
+                  "is post_peak_strain times the strain at the peak and post_peak_broken of the "
+                  "bonds have broken (0 = run to final_strain). The strength, its strain and "
+                  "the bonds broken by the peak are the same bits as a run to final_strain "
+                  "whenever the peak comes before the stop."));
+  v.push_back(num("stage.compress", "post_peak_strain", "-", "1.25", 1, kInf, false, true,
+                  "With post_peak_fraction: no stop before this multiple of the strain at the "
+                  "peak (a flat or jagged maximum may rise again)."));
+  v.push_back(num("stage.compress", "post_peak_broken", "-", "0.01", 0, 1, false, false,
+                  "With post_peak_fraction: no stop before this fraction of the stage's bonds "
+                  "has broken (the punch's first touch may break a bond and let go)."));
   v.push_back(num("stage.compress", "mass_scaling", "-", "1", 1, 1e16, false, false,
                   "Inertia factor s (the paper: none, 1)."));
   {

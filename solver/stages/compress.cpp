@@ -1,8 +1,11 @@
 // compress: unconfined compression. The punch is put on the compact's highest particle, then
 // moves down to final_strain; the peak stress is the compact's strength. With post_peak_fraction
-// > 0 the stage stops sooner, once bonds have broken and the stress has fallen below that
-// fraction of its peak: a run whose readings are all taken at the peak (the strength, its strain,
-// the bonds broken by then) then ends with the same bits of them as one run to final_strain.
+// > 0 the stage stops sooner, once the stress has fallen below that fraction of its peak, the
+// strain is post_peak_strain times the peak's and post_peak_broken of the bonds have broken: a
+// run whose readings are all taken at the peak (the strength, its strain, the bonds broken by
+// then) ends with the same bits of them as one run to final_strain, if no higher peak follows.
+// The two guards are for what a small compact does (73 runs of 300 particles, docs/accuracy-
+// cost.md): the punch's first touch breaks a bond and lets go, or a jagged maximum rises again.
 #include <algorithm>
 #include <cmath>
 
@@ -39,11 +42,14 @@ class Compress final : public Stage {
     StepCheck k;
     if (e >= spec().final_strain) {
       k.stop = "final_strain";
-    } else if (spec().post_peak_fraction > 0 && r.peak_stress > 0) {
+    } else if (spec().post_peak_fraction > 0 && r.peak_stress > 0 &&
+               e >= spec().post_peak_strain * r.peak_strain) {
       const BondSet* b = c.engine().bonds();
       const Real sigma = c.sys().loads.top / c.strain_area();
-      if (b && b->breaks().size() > r.breaks0 && sigma < spec().post_peak_fraction * r.peak_stress)
-        k.stop = "post_peak";
+      if (b && sigma < spec().post_peak_fraction * r.peak_stress) {
+        const std::size_t broken = b->breaks().size() - r.breaks0, made = b->size() - r.breaks0;
+        if (broken > 0 && Real(broken) >= spec().post_peak_broken * Real(made)) k.stop = "post_peak";
+      }
     }
     k.progress = e / spec().final_strain;
     return k;
@@ -60,6 +66,8 @@ class Compress final : public Stage {
     r.num_attrs["cross_section_compact"] = kPi * run.compact_radius * run.compact_radius;
     r.num_attrs["final_strain"] = spec().final_strain;
     r.num_attrs["post_peak_fraction"] = spec().post_peak_fraction;
+    r.num_attrs["post_peak_strain"] = spec().post_peak_strain;
+    r.num_attrs["post_peak_broken"] = spec().post_peak_broken;
     r.num_attrs["strain_reached"] = c.strain();
     r.num_attrs["strength"] = run.peak_stress;
     r.num_attrs["strain_at_peak"] = run.peak_strain;

@@ -238,7 +238,7 @@ def test_post_peak_stop_keeps_the_peak_readings_bit_identical(dem, tiny_bonded_r
     """post_peak_fraction ends the compression once bonds have broken and the stress has fallen
     below that fraction of its peak: the run is the full run's first steps, so the strength, its
     strain and the breaks up to the peak are the same bits, for fewer steps. The tiny compact
-    (180 particles) peaks at strain ~0.056 of 0.1 and falls to ~0.7 of its peak by ~0.06."""
+    (180 particles) peaks at strain ~0.056 of 0.1 and falls below 0.8 of its peak by ~0.075."""
     text = TINY_BONDED_SCENE.replace("    final_strain: 0.1\n",
                                      "    final_strain: 0.1\n    post_peak_fraction: 0.8\n")
     assert text != TINY_BONDED_SCENE
@@ -254,17 +254,20 @@ def test_post_peak_stop_keeps_the_peak_readings_bit_identical(dem, tiny_bonded_r
         assert float(a.attrs["post_peak_fraction"]) == 0.0
         steps_full, steps_short = int(a.attrs["steps"]), int(b.attrs["steps"])
         assert steps_short < 0.8 * steps_full, (steps_short, steps_full)
-        # the full run's peak comes before the short run's stop, so the peak readings agree
-        assert float(b.attrs["strain_at_peak"]) < float(b.attrs["strain_reached"]) < 0.1
+        # the stop waits for 1.25 x the strain at the peak (the default post_peak_strain) and
+        # 1 % of the bonds broken; the full run's peak comes before it, so the readings agree
+        assert float(b.attrs["post_peak_strain"]) == 1.25
+        assert float(b.attrs["post_peak_broken"]) == 0.01
+        assert 1.25 * float(b.attrs["strain_at_peak"]) <= float(b.attrs["strain_reached"]) < 0.1
         assert float(a.attrs["strain_reached"]) >= 0.1
         for key in ("strength", "strain_at_peak"):
             assert a.attrs[key] == b.attrs[key], key
         # the stop: bonds broke and the last stress is below 0.8 of the peak
         assert b["stress"][-1] < 0.8 * float(b.attrs["strength"])
-        assert b["n_broken_tension"][-1] + b["n_broken_shear"][-1] > 0
+        assert b["n_broken_tension"][-1] + b["n_broken_shear"][-1] >= 0.01 * b["n_bonds"][0]
         # every sampled row of the short run is the full run's row, but the last (the stop)
         n = b["step"].size - 1
-        assert a["step"][n - 1] < b["step"][n] < a["step"][n]
+        assert a["step"][n - 1] < b["step"][n] <= a["step"][n]
         for name in ("step", "stress", "strain", "n_broken_tension", "n_broken_shear"):
             assert np.array_equal(a[name][:n], b[name][:n]), name
         # the break log up to the stop is the full run's

@@ -168,7 +168,10 @@ def test_study_at_scale_expands_on_its_profile(tmp_path):
     runs = [l.split("output: ")[1].split(",")[0] for l in dry.stdout.splitlines()
             if "output: " in l and "/fidelity/" in l and l.strip().split(",")[0].endswith("run.h5")]
     seeds = len(at["seeds"])
-    expected = seeds - 1 + sum(
+    # the seed-1 base run is the case run, unless the study's compressions stop after the peak
+    # (the case run goes on to final_strain)
+    shared = 0 if at.get("post_peak_fraction") else 1
+    expected = seeds - shared + sum(
         1 if float(f) in [float(x) for x in c.get("one_seed", [])] else seeds
         for c in at["controls"].values() for f in c["factors"] if float(f) != 1.0)
     assert len(runs) == expected, runs
@@ -179,6 +182,24 @@ def test_study_at_scale_expands_on_its_profile(tmp_path):
     assert len(states) == seeds
     fills = [l for l in dry.stdout.splitlines() if l.startswith("rule fill_state:")]
     assert len(fills) == seeds
+
+
+def test_study_at_scale_stops_its_compressions_after_the_peak(tmp_path):
+    """fidelity.at_scale.post_peak_fraction reaches every compression of the study at scale (its
+    base runs included, which then do not share the case run) and none of the smoke study's."""
+    with open(REPO / "studies/config.yaml") as f:
+        fid = yaml.safe_load(f)["fidelity"]
+    at = fid["at_scale"]
+    assert 0 < float(at["post_peak_fraction"]) < 1
+    assert not fid.get("post_peak_fraction")
+    scenes = [f"{tmp_path}/{at['profile']}/fidelity/base/1/seed1/scene.yaml",
+              f"{tmp_path}/{at['profile']}/fidelity/punch_speed/2/seed2/scene.yaml",
+              f"{tmp_path}/smoke/fidelity/punch_speed/2/seed1/scene.yaml"]
+    proc = snakemake("-j1", *scenes, "--config", "profile=smoke", f"results={tmp_path}")
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    for path, want in zip(scenes, [at["post_peak_fraction"]] * 2 + [None]):
+        stages = {s["type"]: s for s in yaml.safe_load(open(path))["stages"]}
+        assert stages["compress"].get("post_peak_fraction") == want, path
 
 
 def test_study_at_scale_refuses_an_unknown_control(tmp_path):
