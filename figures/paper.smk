@@ -139,6 +139,7 @@ rule paper_fidelity_tables:
         case=str(FIDELITY.get("case", 1)),
         study_profile=lambda wc: fidelity_profile(wc.profile),
         at_scale_profile=lambda wc: wc.profile,
+        at_scale_post_peak=lambda wc: study_post_peak(wc.profile),
     log:
         f"{RESULTS}/{{profile}}/paper/generated/make_fidelity_tables.log",
     conda:

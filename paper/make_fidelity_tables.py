@@ -169,13 +169,17 @@ def study_head(m, errors, name, scatter_name, outputs):
         m.add(f"{scatter_name}SeedScatter{camel(x)}Pct", f"{100 * sc:.1f}" if math.isfinite(sc) else "--")
 
 
-def at_scale_numbers(m, errors, profile):
-    """Macros of the study at scale: its profile, seeds, runs, and per control the reference,
+def at_scale_numbers(m, errors, profile, post_peak=0.0):
+    """Macros of the study at scale: its profile, seeds, runs, the post_peak_fraction its
+    compressions stop at (AtScalePostPeak, only where they do), and per control the reference,
     the cheapest setting within 5 % and the largest error of the profile's own setting."""
     m.add("AtScaleRan", "1" if errors is not None else "0", "1: the paper has the study at scale")
     m.add("AtScaleProfile", tex_escape(str(profile or "--")), "the profile of the study at scale")
     if errors is None:
         return
+    if post_peak and float(post_peak) > 0:
+        m.add("AtScalePostPeak", f"{float(post_peak):g}",
+              "the study's compressions stop below this fraction of their peak")
     study_head(m, errors, "AtScale", "AtScale", OUTPUTS)
     for control, g in errors.groupby("control", sort=False):
         name = "AtScale" + camel(control)
@@ -267,14 +271,14 @@ def numbers(errors, stability, case, profile):
 
 
 def build(outdir, errors_csv, stability_csv=None, case="1", profile="smoke", profiles_csv=None,
-          at_scale_csv=None, at_scale_profile=None):
+          at_scale_csv=None, at_scale_profile=None, at_scale_post_peak=0.0):
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
     errors = pd.read_csv(errors_csv)
     stability = pd.read_csv(stability_csv) if stability_csv else None
     at_scale = pd.read_csv(at_scale_csv) if at_scale_csv else None
     m = numbers(errors, stability, case, profile)
-    at_scale_numbers(m, at_scale, at_scale_profile)
+    at_scale_numbers(m, at_scale, at_scale_profile, at_scale_post_peak)
     files = {
         "table_accuracy.tex": table_accuracy(errors),
         "fidelity_numbers.tex": m.text("Numbers of the accuracy-cost study and the stability map."),
@@ -300,7 +304,8 @@ def run_from_snakemake(sm):
         at_scale = sm.input.get("at_scale") or None
         m = build(Path(sm.output.table).parent, sm.input.errors, sm.input.stability,
                   sm.params.case, sm.params.study_profile, sm.input.profiles,
-                  at_scale, sm.params.at_scale_profile if at_scale else None)
+                  at_scale, sm.params.at_scale_profile if at_scale else None,
+                  getattr(sm.params, "at_scale_post_peak", 0.0))
         for name, (value, _) in m.items.items():
             log.write(f"{name} = {value}\n")
 

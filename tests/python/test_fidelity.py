@@ -408,6 +408,11 @@ def test_paper_numbers_of_a_control_whose_reference_has_not_run():
     assert float(m.items["AtScaleCompressTimeStepOwnMaxErrorPct"][0]) > 0
     assert m.items["AtScaleCompressTimeStepOwnMaxErrorOutput"][0] in [lab for _, lab in mft.OUTPUTS]
     assert m.items["AtScaleCompactTimeStepOwnMaxErrorSePct"][0] == "--"
+    # the post-peak stop of the study's compressions is named only where they stop
+    assert "AtScalePostPeak" not in m.items
+    stopped = mft.Macros()
+    mft.at_scale_numbers(stopped, errors, "paper", 0.7)
+    assert stopped.items["AtScalePostPeak"][0] == "0.7"
     numbers = mft.numbers(errors, None, "1", "paper").items
     assert numbers["CompactTimeStepReferenceSetting"][0] == "--"
     assert numbers["CompactTimeStepCheapestSetting"][0] == "--"
