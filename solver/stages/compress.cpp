@@ -4,7 +4,7 @@
 // strain is post_peak_strain times the peak's and post_peak_broken of the bonds have broken: a
 // run whose readings are all taken at the peak (the strength, its strain, the bonds broken by
 // then) ends with the same bits of them as one run to final_strain, if no higher peak follows.
-// The two guards are for what a small compact does (73 runs of 300 particles, docs/accuracy-
+// The two guards are for what a small compact does (141 runs of 300 particles, docs/accuracy-
 // cost.md): the punch's first touch breaks a bond and lets go, or a jagged maximum rises again.
 #include <algorithm>
 #include <cmath>
