@@ -1,6 +1,7 @@
 """Where the wall time of a result set went: every run under a results directory once, with the
 stages it ran itself (a run that continues a saved state, --start-from, repeats that state's
-stages in its manifest; they are counted in the row of the run that saved it).
+stages in its manifest, and the steps of a compaction it continues; they are counted in the row
+of the run that saved it).
 
     /usr/bin/python3 bench/run_times.py results/preview [more dirs ...] [--csv OUT.csv]
 
@@ -15,7 +16,7 @@ import json
 import sys
 from pathlib import Path
 
-KINDS = ("fill", "compacted", "case", "sweeps", "fidelity")
+KINDS = ("fill", "compaction", "compacted", "case", "sweeps", "fidelity")
 
 
 def kind_of(path, root):
@@ -50,7 +51,9 @@ def own_rows(root):
             "threads": int(m["threads"]),
             "particles": int(m["particles"]),
             "stages": " ".join(s["name"] for s in own),
-            "steps": sum(int(s["steps"]) for s in own),
+            # a run that continues an open compaction (--save-state-open) took only the steps
+            # of that stage the state had not
+            "steps": sum(int(s["steps"]) for s in own) - int(m.get("stage_steps_inherited", 0)),
             "wall_time_s": float(m["wall_time_s"]) - saved_wall(m),
             "cpu_time_s": float(m.get("cpu_time_s", float("nan"))),
         })

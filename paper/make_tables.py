@@ -19,9 +19,11 @@ manifest (run.manifest.json beside run.h5). Files written into OUTDIR:
   table_runtimes.tex  tabular: per run the wall time of every stage, the total, threads,
                       particles and resumes, from the manifests. A case or sweep point continues
                       saved states (the shared fill, fill/seed<S>/; its case's compaction,
-                      compacted/case<N>/seed<S>/): its manifest repeats their stages (and counts
-                      them in its total); here they are left out of its row and shown once, in
-                      the row of the run that saved the state (run.manifest.json beside it).
+                      compaction/case<N>/seed<S>/, which may continue another case's; its
+                      unloading and relaxation, compacted/case<N>/seed<S>/): its manifest repeats
+                      their stages (and counts them in its total); here they are left out of its
+                      row and shown once, in the row of the run that saved the state
+                      (run.manifest.json beside it).
   table_params.tex    tabular: the physical parameters of case 1's run (the paper's Table 1).
   profile.tex         tabular: the fidelity of the profile against the reference set-up (the
                       first case's scene in the profile `paper`: N, D, mass scaling and the
@@ -216,13 +218,16 @@ def scene_value(scene, key):
 
 def state_label(state):
     """Row label of the run that saved `state`: results/<profile>/fill/seed<S>/state.h5 is a
-    shared fill, .../compacted/case<N>/seed<S>/state.h5 a compaction that later stages continue."""
+    shared fill, .../compaction/case<N>/seed<S>/state.h5 a compaction (saved at its target, which
+    a case with a higher one compacts on from), .../compacted/case<N>/seed<S>/state.h5 its
+    unloading and relaxation, which later stages continue."""
     parts = Path(state).parts
     if "fill" in parts:
         return f"fill ({tex_escape(Path(state).parent.name)})"
-    if "compacted" in parts:
-        i = parts.index("compacted")
-        return "compaction (" + ", ".join(tex_escape(x) for x in parts[i + 1:-1]) + ")"
+    for kind, label in (("compaction", "compaction"), ("compacted", "unloading")):
+        if kind in parts:
+            i = parts.index(kind)
+            return f"{label} (" + ", ".join(tex_escape(x) for x in parts[i + 1:-1]) + ")"
     return tex_escape(Path(state).parent.name)
 
 
@@ -606,6 +611,15 @@ def build(outdir, profile, case_paths, sweeps=(), reference=None):
             except FileNotFoundError:
                 pass
         first = int(m.get("stages_inherited", 0)) if state else 0
+        inherited = int(m.get("stage_steps_inherited", 0)) if state else 0
+        if inherited and int(m["stages"][first]["steps"]) == inherited:
+            first += 1  # it ended the saved run's compaction where that run had stopped it
+        elif inherited:
+            # it compacted on from the saved run's compaction: the stage's time before is that run's
+            m = json.loads(json.dumps(m))
+            saved = manifest_of(Path(state).with_name("run.h5"))
+            m["stages"][first]["wall_time_s"] = max(0.0, float(m["stages"][first]["wall_time_s"]) -
+                                                   float(saved["stages"][first]["wall_time_s"]))
         entries.append((label, m, first))
 
     for run in runs:

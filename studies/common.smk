@@ -92,6 +92,34 @@ def compacted_state_file(profile, case, seed):
     return f"{RESULTS}/{profile}/compacted/case{case}/seed{seed}/state.h5"
 
 
+def compaction_state_file(profile, case, seed):
+    return f"{RESULTS}/{profile}/compaction/case{case}/seed{seed}/state.h5"
+
+
+def compaction_before(profile, case):
+    """The case whose compaction this case's continues (None: it compacts from the fill). The
+    cases whose row is their target_packing alone share the fill and compact alike up to the
+    lowest target: each continues the one with the next lower target, saved at that target
+    (--save-state-open), with the bits of a compaction from the fill. Not where the profile's
+    compaction stops at a punch pressure."""
+    row = CASES[str(case)]
+    stages = {**config["stages"], **(config["profiles"][profile].get("stages") or {})}
+    if set(row) != {"target_packing"} or (stages.get("compact") or {}).get("target_pressure"):
+        return None
+    mine = float(row["target_packing"])
+    lower = [(float(r["target_packing"]), c) for c, r in CASES.items()
+             if set(r) == {"target_packing"} and float(r["target_packing"]) < mine]
+    return max(lower)[1] if lower else None
+
+
+def compaction_chain(profile, case, seed):
+    """The compaction states behind a case's, first to last (compaction_before), its own last."""
+    chain = [str(case)]
+    while (prev := compaction_before(profile, chain[0])) is not None:
+        chain.insert(0, prev)
+    return [compaction_state_file(profile, c, seed) for c in chain]
+
+
 def state_chain(profile, case, seed, paths=()):
     """The saved states a run of `case` with `seed` continues, first to last, when it changes
     the scene keys at `paths` (key paths as in the config; none for the case itself). Each
@@ -121,11 +149,20 @@ def case_state(wildcards):
                        case_seed(wildcards.profile, wildcards.case))[-1:]
 
 
-def compacted_start(wildcards):
-    """The fill a case's compaction continues (none when the case has a fill of its own)."""
+def compaction_start(wildcards):
+    """The state a case's compaction continues: the compaction of the case before it
+    (compaction_before), else the fill of its seed (none when the case has a fill of its own)."""
+    prev = compaction_before(wildcards.profile, wildcards.case)
+    if prev is not None:
+        return [compaction_state_file(wildcards.profile, prev, wildcards.seed)]
     if not case_shares_fill(wildcards.case):
         return []
     return [fill_state_file(wildcards.profile, wildcards.seed)]
+
+
+def compacted_start(wildcards):
+    """The compaction a case's unloading and relaxation continue."""
+    return [compaction_state_file(wildcards.profile, wildcards.case, wildcards.seed)]
 
 
 def seed_sets(wildcards):
@@ -138,13 +175,20 @@ def first_case(wildcards):
 
 
 def state_manifests(wildcards):
-    """Manifests of the runs that saved the states of every case and sweep point in `all`."""
+    """Manifests of the runs that saved the states of every case and sweep point in `all`: the
+    states each continues (state_chain) and, behind a case's stages before bonding, the
+    compactions that one continues (compaction_chain)."""
     p = wildcards.profile
-    chains = [state_chain(p, c, case_seed(p, c)) for c in CASES_IN_ALL]
-    chains += [state_chain(p, str(SWEEPS[s]["case"]), case_seed(p, SWEEPS[s]["case"]),
-                           [SWEEPS[s]["key"]])
+    wanted = [(c, case_seed(p, c), ()) for c in CASES_IN_ALL]
+    wanted += [(str(SWEEPS[s]["case"]), case_seed(p, SWEEPS[s]["case"]), [SWEEPS[s]["key"]])
                for s in SWEEPS_IN_ALL]
-    return sorted({f.replace("state.h5", "run.manifest.json") for ch in chains for f in ch})
+    files = set()
+    for case, seed, paths in wanted:
+        chain = state_chain(p, case, seed, paths)
+        files.update(chain)
+        if compacted_state_file(p, case, seed) in chain:
+            files.update(compaction_chain(p, case, seed))
+    return sorted(f.replace("state.h5", "run.manifest.json") for f in files)
 
 
 # ---- sweeps ----------------------------------------------------------------------------------

@@ -68,6 +68,12 @@ int main(int argc, char** argv) {
   run->add_option("--start-from", start_from,
                   "Continue the end state of another run (--save-state) whose scene has the same "
                   "physics and first stages; this scene's later stages (and its bonds) follow");
+  bool save_open = false;
+  run->add_flag("--save-state-open", save_open,
+                "With --save-state: write the state at the stop of the scene's last stage, a "
+                "compact stage at its target_packing, before the stage ends; a run whose "
+                "compaction goes on to a higher target_packing continues it (--start-from), as "
+                "does one that unloads from there, with the bits of a run from the fill");
   run->add_flag("--resume", resume,
                 "Continue from the checkpoint if there is one (same scene and solver build), "
                 "else start; the result has the same bits as an uninterrupted run");
@@ -136,6 +142,16 @@ int main(int argc, char** argv) {
       throw std::runtime_error("--resume needs a checkpoint: give --checkpoint or set the scene's "
                                "checkpoint.every_steps / every_seconds");
     opt.save_state = save_state;
+    if (save_open) {
+      if (save_state.empty()) throw std::runtime_error("--save-state-open needs --save-state FILE");
+      const dem::StageSpec& last = scene.stages.back();
+      if (last.type != "compact" || last.target_packing <= 0 || last.target_pressure > 0)
+        throw std::runtime_error(fmt::format(
+            "--save-state-open: the scene's last stage must be a compact stage that stops at its "
+            "target_packing alone; {}'s is the {} stage '{}'{}", scene_path, last.type, last.name,
+            last.type == "compact" ? " with a target_pressure" : ""));
+      opt.save_state_open = true;
+    }
     dem::Simulation sim(scene, opt);
     sim.threads_used();  // a bad DEM_PARTICLES_PER_THREAD is refused before any work
     if (!start_from.empty() && !(resume && std::filesystem::exists(ckpt_path))) sim.start_from(start_from);

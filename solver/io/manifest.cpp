@@ -63,6 +63,9 @@ void write_manifest(const RunRecord& run, const std::string& run_file) {
   if (!str("started_from_state").empty()) {
     j["started_from_state"] = str("started_from_state");
     j["stages_inherited"] = static_cast<long long>(num("stages_inherited"));
+    // a state saved open (--save-state-open): the steps of the stage it continued it had taken
+    if (num("stage_steps_inherited") > 0)
+      j["stage_steps_inherited"] = static_cast<long long>(num("stage_steps_inherited"));
   }
   j["resumed"] = static_cast<long long>(num("resumed"));
   if (num("resumed") > 0) {

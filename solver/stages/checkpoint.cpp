@@ -74,6 +74,7 @@ void Simulation::state(A& a, RunRecord& rec) {
   a.io(volume_); a.io(reach_); a.io(d_mean_); a.io(primed_); a.io(h0_); a.io(area0_);
   a.io(started_); a.io(wall_prior_); a.io(cpu_prior_); a.io(resumes_);
   a.io(started_from_); a.io(started_from_sha_); a.io(started_from_scene_); a.io(stages_inherited_);
+  a.io(stage_steps_inherited_);
   StageRun& c = cur_;
   a.io(c.index); a.io(c.begun); io_record(a, c.r); a.io(c.dt);
   a.io(c.cs.rayleigh); a.io(c.cs.contact); a.io(c.cs.bond); a.io(c.cs.dt_crit); a.io(c.cs.limiting);
@@ -171,12 +172,56 @@ std::string scene_prefix(const std::string& text, std::size_t stages) {
   e << out;
   return e.c_str();
 }
+
+/// Stage `k` of a scene as far as an open state fixes it: every key but target_packing.
+std::string stage_but_target(const std::string& text, std::size_t k) {
+  YAML::Node st = YAML::Load(text)["stages"][k];
+  YAML::Node out;
+  for (auto it = st.begin(); it != st.end(); ++it)
+    if (it->first.as<std::string>() != "target_packing") out[it->first] = it->second;
+  YAML::Emitter e;
+  e << out;
+  return e.c_str();
+}
 }  // namespace
+
+void Simulation::check_open_state(const std::string& path) const {
+  const std::size_t k = cur_.index;
+  const Scene saved = parse_scene(saved_scene_, path);
+  const StageSpec& was = saved.stages.at(k);
+  if (was.type != "compact" || cur_.stop != "target_packing")
+    throw CheckpointError(fmt::format(
+        "{}: not a state saved at the end of a run (--save-state), nor at a compaction's "
+        "target_packing (--save-state-open): a mid-run checkpoint resumes only its own run "
+        "(--resume)", path));
+  const auto refuse = [&](const std::string& why) {
+    throw CheckpointError(fmt::format(
+        "{}: the state stopped its compaction (stage {}, {}) at target_packing {:g}; {} {}", path,
+        k + 1, was.name, was.target_packing, scene_.source, why));
+  };
+  if (k >= scene_.stages.size() || scene_.stages[k].type != "compact")
+    refuse(fmt::format("has no compact stage there to continue it (stage {} is {})", k + 1,
+                       k < scene_.stages.size() ? scene_.stages[k].type : "none"));
+  if (scene_prefix(saved_scene_, k) != scene_prefix(scene_.text, k) ||
+      stage_but_target(saved_scene_, k) != stage_but_target(scene_.text, k))
+    refuse(fmt::format("differs in its physics, its first {} stages or its compaction (only "
+                       "target_packing, the later stages and the bonds, checkpoint and output "
+                       "settings may differ)", k));
+  if (scene_.stages[k].target_packing < was.target_packing)
+    refuse(fmt::format("compacts to target_packing {:g}, which its run passed earlier: start "
+                       "from the fill, or from a compaction to at most {:g}",
+                       scene_.stages[k].target_packing, scene_.stages[k].target_packing));
+  if (saved.output_every != scene_.output_every)
+    refuse(fmt::format("samples every {} steps, the state's run every {}: the compaction's time "
+                       "series would change its interval (output.every)",
+                       scene_.output_every, saved.output_every));
+}
 
 void Simulation::start_from(const std::string& path) {
   resume(path, true);
   const std::size_t done = cur_.index;
-  if (cur_.begun || done == 0)
+  if (cur_.begun) check_open_state(path);
+  if (!cur_.begun && done == 0)
     throw CheckpointError(fmt::format("{}: not a state saved at the end of a run (--save-state)", path));
   if (done >= scene_.stages.size())
     throw CheckpointError(fmt::format("{}: the saved run did all {} stages of {}; nothing is left to run",
@@ -193,6 +238,8 @@ void Simulation::start_from(const std::string& path) {
   started_from_sha_ = saved_scene_sha_;
   started_from_scene_ = saved_scene_;
   stages_inherited_ = static_cast<long>(done);
+  continue_open_ = cur_.begun;
+  stage_steps_inherited_ = cur_.begun ? sys_.step - cur_.steps0 : 0;
   resumes_ = 0;
   resumed_from_.clear();
 }

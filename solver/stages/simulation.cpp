@@ -250,6 +250,26 @@ void Simulation::end_stage(const Stage& stage, RunRecord& rec) {
   rec.stages.push_back(std::move(r));
 }
 
+bool Simulation::stops_where_saved(const Stage& stage, RunRecord& rec) {
+  continue_open_ = false;
+  StageRun& c = cur_;
+  StageContext ctx(*this, rec);
+  const long ks = sys_.step - c.steps0;
+  // the snapshots due by this step were taken before the state was saved: after_step only
+  // checks the stop here
+  const StepCheck k = stage.after_step(ctx, ks);
+  if (k.stop != nullptr) {
+    c.stop = k.stop;  // this step's row is there: the saved run sampled its stop
+    return true;
+  }
+  // the saved run sampled this step because it stopped there; this one samples it only on the
+  // output interval (the same as the saved run's: check_open_state)
+  if (ks % scene_.output_every != 0)
+    for (auto& col : c.r.ts.cols) col.pop_back();
+  c.stop = StageRun{}.stop;
+  return false;
+}
+
 std::string Simulation::summary(const RunRecord& rec) const {
   std::string out;
   for (std::size_t k = 0; k < rec.stages.size() && k < stages_.size(); ++k)
@@ -288,6 +308,11 @@ RunRecord Simulation::run() {
   if (started_.empty()) started_ = iso_now();
   omp_set_num_threads(threads_used());
   RunRecord& rec = rec_;
+  // the last stage's stop, before it ends: where an open state is saved
+  auto finish = [&](const Stage& stage) {
+    if (opt_.save_state_open && cur_.index + 1 == scene_.stages.size()) save_state(opt_.save_state);
+    end_stage(stage, rec);
+  };
   while (cur_.index < scene_.stages.size()) {
     const Stage& stage = *stages_[cur_.index];
     if (!cur_.begun) {
@@ -296,19 +321,19 @@ RunRecord Simulation::run() {
       stage.prepare(ctx);
       if (begin_stage(stage, rec)) {
         loop_stage(stage, rec);
-        end_stage(stage, rec);
+        finish(stage);
       }
     } else {  // restored in the middle of this stage
       restart_stage_clock();
       stage_step0_ = sys_.step;
-      loop_stage(stage, rec);
-      end_stage(stage, rec);
+      if (!(continue_open_ && stops_where_saved(stage, rec))) loop_stage(stage, rec);
+      finish(stage);
     }
     const std::size_t next = cur_.index + 1;
     cur_ = StageRun{};
     cur_.index = next;
   }
-  if (!opt_.save_state.empty()) save_state(opt_.save_state);
+  if (!opt_.save_state.empty() && !opt_.save_state_open) save_state(opt_.save_state);
   const double wall = wall_prior_ + (now_s() - wall_start_);
   rec.str_attrs = {{"scene", scene_.text},
                    {"scene_file", scene_.source},
@@ -342,6 +367,7 @@ RunRecord Simulation::run() {
     rec.str_attrs["started_from_state"] = started_from_;
     rec.str_attrs["started_from_scene"] = started_from_scene_;
     rec.num_attrs["stages_inherited"] = double(stages_inherited_);
+    if (stage_steps_inherited_ > 0) rec.num_attrs["stage_steps_inherited"] = double(stage_steps_inherited_);
   }
   if (resumes_ > 0) {
     rec.str_attrs["resumed_from"] = resumed_from_;

@@ -19,6 +19,10 @@ struct RunOptions {
   std::string command_line;
   std::string checkpoint_path;  // empty: no checkpoints
   std::string save_state;       // write the end state here (for another run's start_from)
+  // save_state at the last stage's stop, before the stage ends: a compact stage stopped at its
+  // target_packing, which a run compacting further continues (start_from) as well as one that
+  // unloads from there
+  bool save_state_open = false;
 };
 
 /// The progress of the current stage: enough to continue it after a restart. Checkpoints save
@@ -64,6 +68,8 @@ class Simulation {
   void resume(const std::string& checkpoint, bool continuation = false);
   /// Continues from a state saved at the end of another run (save_state) whose scene has the
   /// same physics and the same first stages; this scene's further stages (and bonds) follow.
+  /// A state saved open (RunOptions::save_state_open) is continued in its compact stage: this
+  /// scene's compaction may differ only in a target_packing at least the saved one.
   void start_from(const std::string& state);
   /// Writes the whole state now (RunOptions::save_state: at the end of run(), for start_from).
   void save_state(const std::string& path);
@@ -92,6 +98,11 @@ class Simulation {
   bool begin_stage(const Stage& stage, RunRecord& rec);  // false: no steps (Stage::takes_steps)
   void loop_stage(const Stage& stage, RunRecord& rec);
   void end_stage(const Stage& stage, RunRecord& rec);
+  /// start_from of an open state: the stage's stop condition at the step it was saved, as a run
+  /// of this scene checks it there. true: the stage ends here.
+  bool stops_where_saved(const Stage& stage, RunRecord& rec);
+  /// start_from of an open state: that it continues this scene's compaction (CheckpointError).
+  void check_open_state(const std::string& path) const;
   void maybe_checkpoint(RunRecord& rec);
   void write_checkpoint(RunRecord& rec);
   /// A stop signal arrived: checkpoint (where the run has a path for one) and throw Interrupted.
@@ -141,6 +152,10 @@ class Simulation {
   // the scene of the state this run continues, and how many of its stages that state had done
   std::string started_from_scene_;
   long stages_inherited_ = 0;
+  // an open state continued (start_from): its stage's stop is checked before the first step;
+  // the steps of that stage the state had taken
+  bool continue_open_ = false;
+  long stage_steps_inherited_ = 0;
 };
 
 }  // namespace dem

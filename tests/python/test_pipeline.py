@@ -4,6 +4,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import h5py
 import numpy as np
@@ -123,9 +124,18 @@ def test_smoke_profile_end_to_end(dem, tmp_path):
         assert [s["type"] for s in m["stages"]] == ["fill", "compact", "unload", "relax", "bond",
                                                     "compress"]
         mc = json.loads((compacted / "run.manifest.json").read_text())
-        assert mc["started_from_state"] == str(fill_run.with_name("state.h5"))
+        # its unloading continues its compaction, saved at its target (--save-state-open); the
+        # compaction continues that of the case with the next lower target, or the fill
+        compaction = tmp_path / "smoke" / "compaction" / f"case{c}" / "seed1"
+        assert mc["started_from_state"] == str(compaction / "state.h5")
         assert mc["stages_inherited"] == 1
-        assert m["cpu_time_s"] > mc["cpu_time_s"] > fill_cpu > 0
+        assert mc["stage_steps_inherited"] == mc["stages"][1]["steps"]
+        mk = json.loads((compaction / "run.manifest.json").read_text())
+        lower = {"1": "2", "2": "3"}.get(c)
+        assert mk["started_from_state"] == str(
+            compaction.parent.with_name(f"case{lower}") / "seed1" / "state.h5" if lower
+            else fill_run.with_name("state.h5"))
+        assert m["cpu_time_s"] > mc["cpu_time_s"] > mk["cpu_time_s"] > fill_cpu > 0
         # each stage's time is its own: the stages add up to no more than the run (with the
         # runs it continues), the inherited ones are the saved run's
         for man, before in ((mc, json.loads(fill_run.with_name("run.manifest.json").read_text())),
@@ -144,11 +154,25 @@ def test_smoke_profile_end_to_end(dem, tmp_path):
     assert (own > 0).all() and own.index.is_unique
     for c in cases:
         m = json.loads((tmp_path / "smoke" / f"case{c}" / "run.manifest.json").read_text())
-        chain = own[f"smoke/case{c}"] + own[f"smoke/compacted/case{c}/seed1"] + own["smoke/fill/seed1"]
+        chain, man = 0.0, m
+        path = tmp_path / "smoke" / f"case{c}" / "run.manifest.json"
+        while True:  # the case's own time, then that of every state it continues, to the fill
+            chain += own[str(path.parent.relative_to(tmp_path))]
+            if "started_from_state" not in man:
+                break
+            path = Path(man["started_from_state"]).with_name("run.manifest.json")
+            man = json.loads(path.read_text())
+        assert man is not m and "fill" in path.parts
         assert chain == pytest.approx(m["wall_time_s"], rel=1e-9)
+    # the compactions of the three cases took the steps of case 1's alone, each once
+    steps = pd.read_csv(own_csv).set_index("dir")["steps"]
+    with h5py.File(tmp_path / "smoke" / "case1" / "run.h5") as f:
+        case1_compaction = int(f["timeseries/compact"].attrs["steps"])
+    assert sum(steps[f"smoke/compaction/case{c}/seed1"] for c in cases) == case1_compaction
     runtimes = (tmp_path / "smoke" / "paper" / "generated" / "table_runtimes.tex").read_text()
     assert runtimes.count("fill (seed1)") == 1, runtimes
     assert runtimes.count("compaction (case1, seed1)") == 1, runtimes
+    assert runtimes.count("unloading (case1, seed1)") == 1, runtimes
 
     # Up to date; a change to one figure script reruns that figure and what reads it (the paper;
     # for Fig. 8 also the reproduced-vs-reported table, which reads its stages), nothing else.
@@ -192,9 +216,16 @@ def test_added_case_row_yields_new_targets(tmp_path):
     commands = {line.split(" -o ")[1].split()[0]: line for line in more.stdout.splitlines()
                 if " run " in line and " -o " in line}
     r = f"{tmp_path}/r/paper"
-    assert "--start-from" not in commands[f"{r}/compacted/case4/seed1/run.h5"]
-    assert "--start-from" not in commands[f"{r}/compacted/case5/seed5/run.h5"]
-    assert f"--start-from {r}/fill/seed1/state.h5" in commands[f"{r}/compacted/case6/seed1/run.h5"]
+    assert "--start-from" not in commands[f"{r}/compaction/case4/seed1/run.h5"]
+    assert "--start-from" not in commands[f"{r}/compaction/case5/seed5/run.h5"]
+    assert (f"--start-from {r}/compaction/case4/seed1/state.h5"
+            in commands[f"{r}/compacted/case4/seed1/run.h5"])
+    # one that only compacts to another packing compacts on from the case with the next lower
+    # target (0.678, case 2), which compacts on from case 3's (0.649), which continues the fill
+    assert (f"--start-from {r}/compaction/case2/seed1/state.h5"
+            in commands[f"{r}/compaction/case6/seed1/run.h5"])
+    assert (f"--start-from {r}/fill/seed1/state.h5"
+            in commands[f"{r}/compaction/case3/seed1/run.h5"])
     assert (f"--start-from {r}/compacted/case5/seed5/state.h5"
             in commands[f"{r}/case5/run.h5"])
 
