@@ -17,6 +17,7 @@
 // Every part is a header of templates declared inline, as members defined in the class are,
 // so each instantiation compiles as if it were all one class body.
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <memory>
@@ -230,6 +231,9 @@ class Engine final : public EngineBase {
   std::vector<std::size_t> acting_;        // per thread: pairs that acted in the last bridge-law lane pass
   bool gathered_ = false;                  // the pair pass gathered the particle forces
   bool sparse_ = false;                    // under a quarter of the listed pairs acted last step
+  // sparse_: the particles with a pair that touches or holds a bridge this step (the others'
+  // gather is their weight alone); written by the pair pass before they are gathered
+  std::vector<std::uint8_t> busy_;
   std::vector<std::vector<Index>> deferred_;  // per thread: particles gathered after the barrier
 };
 

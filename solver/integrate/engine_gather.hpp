@@ -25,7 +25,8 @@ inline void Engine<Law>::gather(System& s) {
 /// kSkipIdle: leave out the pairs that do not act (active_ 0). That saves reading their slots
 /// where most pairs are idle (early in a fill: 15 % of a one-thread step) and costs a
 /// mispredicted branch a pair where about half act (the dense benchmark: 28 % slower), hence
-/// the pass's choice (sparse_). Their slots hold zeros (a pair zeroes them the step it stops
+/// the pass's choice (sparse_); a particle none of whose pairs acts (busy_) reads none of them.
+/// Their slots hold zeros (a pair zeroes them the step it stops
 /// acting, a build zeroes all), and adding a zero never changes a sum that starts at the
 /// weight or at +0 (the weight has no -0: System::gravity is built as 0 - g): in
 /// round-to-nearest only -0 + -0 (or -0 - +0) gives -0, so these sums are never -0 and
@@ -34,6 +35,15 @@ template <class Law>
 template <bool kSkipIdle>
 [[gnu::always_inline]] inline void Engine<Law>::gather_one(System& s, std::size_t i) {
   Particles& p = s.p;
+  if constexpr (kSkipIdle) {
+    // none of its pairs acts (busy_, the bridge lane pass): the weight plus nothing, r x +0 = +0
+    if (!busy_[i]) {
+      p.f[i] = p.m[i] * s.gravity;
+      if constexpr (Law::kTorque) p.t[i].setZero();
+      if constexpr (Law::kMoments) roll_[i].setZero();
+      return;
+    }
+  }
   Vec3 f = p.m[i] * s.gravity;
   Vec3 arm = Vec3::Zero(), mom = Vec3::Zero();
   for (Index k = list_.first_start[i]; k < list_.first_start[i + 1]; ++k) {

@@ -155,9 +155,21 @@ inline void Engine<Law>::bridge_lane_pass(System& s, Real dt) {
   for (std::size_t u = 0; u < nthreads; ++u) acted += acting_[u], acting_[u] = 0;
   sparse_ = 4 * acted < np;  // the gather reads the acting pairs only (gather_one<true>)
   const bool sparse = sparse_;
+  // where at least half the particles have no acting pair (a falling bed), the gather skips
+  // those (busy_): 6 % of a step of the paper's fill in its first 2 ms; in a formed loose bed
+  // nearly every particle has one, and marking them cost 1-2 %
+  const bool idle = sparse && 4 * acted < p.size();
+  if (sparse) busy_.assign(p.size(), std::uint8_t(idle ? 0 : 1));  // 1: every particle reads its pairs
+  // a particle of a pair in another thread's rows is gathered after the barrier: two threads
+  // may mark it, nobody reads it before then
+  auto mark = [&](Index a) { std::atomic_ref<std::uint8_t>(busy_[std::size_t(a)]).store(1, std::memory_order_relaxed); };
   auto chunk = [&](std::size_t t, std::size_t k0, std::size_t k1, const simd::Touching& tb, Index* apart) {
     std::size_t n_apart = 0;
     const std::size_t n_touch = simd::sweep_bridged(k0, k1, pa.x, pl, active_.data(), tb, 0, apart, n_apart);
+    if (idle) {  // only these pairs can act this step (an idle one stays idle)
+      for (std::size_t q = 0; q < n_touch; ++q) mark(tb.i[q]), mark(tb.j[q]);
+      for (std::size_t q = 0; q < n_apart; ++q) mark(list_.i[std::size_t(apart[q])]), mark(list_.j[std::size_t(apart[q])]);
+    }
     std::size_t q = simd::paper_pairs(tb, 0, n_touch, pa, kp, layout, ps, dt);
     for (; q < n_touch; ++q) contact_pair(p, std::size_t(tb.k[q]), dt);
     std::size_t a = simd::paper_apart(apart, 0, n_apart, pa, pl, kp, layout, ps);
