@@ -103,8 +103,9 @@ def compaction_before(profile, case):
     (--save-state-open), with the bits of a compaction from the fill. Not where the profile's
     compaction stops at a punch pressure."""
     row = CASES[str(case)]
-    stages = {**config["stages"], **(config["profiles"][profile].get("stages") or {})}
-    if set(row) != {"target_packing"} or (stages.get("compact") or {}).get("target_pressure"):
+    compact = {**(config["stages"].get("compact") or {}),
+               **((config["profiles"][profile].get("stages") or {}).get("compact") or {})}
+    if set(row) != {"target_packing"} or compact.get("target_pressure"):
         return None
     mine = float(row["target_packing"])
     lower = [(float(r["target_packing"]), c) for c, r in CASES.items()
