@@ -29,7 +29,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "figures"))
 
 MIN_GAP_S = 5.0
 GROUPS = (  # (path fragment, group): the first that matches
-    ("/fill/", "fill"), ("/compacted/", "compaction"), ("/fidelity/", "accuracy-cost study"),
+    ("/fill/", "fill"), ("/compaction/", "compaction"), ("/compacted/", "compaction"), ("/fidelity/", "accuracy-cost study"),
     ("/ablation/", "ablation"), ("/sweeps/", "bond sweep"), ("/stability", "stability map"),
     ("/figures/", "figure"), ("/tables/", "table"), ("/paper/", "paper"), ("/case", "case run"),
     ("build/", "build"),

@@ -27,6 +27,7 @@ def test_profile_counts_cores_held_and_idle_spells(tmp_path):
         ("r/paper/fill/seed1/state.h5", 0, 10, 2),         # the same job's other output
         ("r/paper/compacted/case1/seed1/run.h5", 10, 10, 1),
         ("r/paper/figures/fig03_compaction.pdf", 10, 5, 1),  # then one core idle for 5 s
+        ("r/paper/compaction/case3/seed1/run.h5", 20, 4, 2),  # the shared compaction, not a case run
     ])
     path = tmp_path / "stats.json"
     path.write_text(json.dumps(stats))
@@ -34,12 +35,12 @@ def test_profile_counts_cores_held_and_idle_spells(tmp_path):
                            str(tmp_path / "out/profile"), "2"], capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
     t = pd.read_csv(tmp_path / "out/profile.csv")
-    assert len(t) == 3  # one row per job, not per output
-    assert list(t["group"]) == ["fill", "figure", "compaction"]  # by start, then end
-    assert t["wall_s"].tolist() == pytest.approx([10, 5, 10])
+    assert len(t) == 4  # one row per job, not per output
+    assert list(t["group"]) == ["fill", "figure", "compaction", "compaction"]  # by start, then end
+    assert t["wall_s"].tolist() == pytest.approx([10, 5, 10, 4])
     text = (tmp_path / "out/profile.txt").read_text()
-    # held 2x10 + 10 + 5 = 35 core-seconds of 2 x 20
-    assert "core-seconds held 35 of 40: occupancy 88 %" in text
+    # held 2x10 + 10 + 5 + 2x4 = 43 core-seconds of 2 x 24
+    assert "core-seconds held 43 of 48: occupancy 90 %" in text
     assert "idle spells >= 5 s: 1, 5 core-seconds" in text
     assert "15-20 s: 1 core(s) idle" in text
     assert (tmp_path / "out/profile.png").stat().st_size > 0
