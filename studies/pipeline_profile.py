@@ -31,7 +31,8 @@ MIN_GAP_S = 5.0
 GROUPS = (  # (path fragment, group): the first that matches
     ("/fill/", "fill"), ("/compaction/", "compaction"), ("/compacted/", "compaction"), ("/fidelity/", "accuracy-cost study"),
     ("/ablation/", "ablation"), ("/sweeps/", "bond sweep"), ("/stability", "stability map"),
-    ("/figures/", "figure"), ("/tables/", "table"), ("/paper/", "paper"), ("/case", "case run"),
+    ("/figures/", "figure"), ("/tables/", "table"), ("/brazilian/", "Brazilian test"),
+    ("/case", "case run"), ("/paper/", "paper"),
     ("build/", "build"),
 )
 
