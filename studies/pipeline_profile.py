@@ -7,7 +7,8 @@ record (its threads and CPU time). Writes
   PREFIX.csv   one row per job: job (its first output, relative to the results directory),
                group (the kind of job: fill, compaction, case run, fidelity, sweep, figure ...),
                start_s, end_s, wall_s (from the pipeline's start), cores (asked for), threads (the
-               solver's, 0 for other jobs), cpu_s (the solver's CPU time, NaN otherwise)
+               solver's, 0 for other jobs), cpu_s (the solver's own CPU time, without that of a saved
+               state it continues; NaN otherwise)
   PREFIX.png   a Gantt chart: one bar per job, on the core lanes it held, and the cores in use
   PREFIX.txt   the summary: wall time, core-seconds held against cores x wall (the occupancy),
                the CPU the solver's runs used against what they held, the idle spells of a core
@@ -46,14 +47,35 @@ def _group(path):
     return "other"
 
 
+def _saved_cpu(run, state):
+    """CPU time of the run that saved `state` (its manifest is beside it), with what that one
+    continues: a run's cpu_time_s counts them all. The state's path is as the run was given it,
+    relative to the pipeline's directory: looked up from there or from the run file's ancestors."""
+    state = Path(state)
+    bases = [Path.cwd()] + ([] if state.is_absolute() else list(Path(run).resolve().parents))
+    for base in bases:
+        saved = (base / state).with_name("run.manifest.json")
+        if saved.is_file():
+            return float(json.loads(saved.read_text()).get("cpu_time_s", math.nan))
+    return math.nan
+
+
 def _run_record(path):
-    """(threads, cpu_s) of a solver run file, (0, NaN) for anything else."""
+    """(threads, cpu_s) of a solver run file, (0, NaN) for anything else. cpu_s is the run's
+    own: a run that continues a saved state (--start-from) less the CPU time of the run that
+    saved it (NaN where that run's manifest is not found)."""
     if not path.endswith("run.h5") or not Path(path).exists():
         return 0, math.nan
     import h5py  # noqa: PLC0415 (only the runs need it)
     with h5py.File(path, "r") as f:
         a = f.attrs
-        return int(float(a.get("threads", 0))), float(a.get("cpu_time_s", math.nan))
+        threads, cpu = int(float(a.get("threads", 0))), float(a.get("cpu_time_s", math.nan))
+    manifest = Path(path).with_name("run.manifest.json")
+    if manifest.is_file():
+        state = json.loads(manifest.read_text()).get("started_from_state")
+        if state:
+            cpu -= _saved_cpu(path, state)
+    return threads, cpu
 
 
 def jobs(stats):
@@ -127,8 +149,9 @@ def summary(t, cores):
              f"core-seconds held {held:.0f} of {cores * total:.0f}: occupancy "
              f"{100 * held / (cores * total):.0f} %"]
     if len(solver):
-        cpu = float(solver["cpu_s"].sum())
-        held_s = float((solver["wall_s"] * solver["cores"]).sum())
+        known = solver[solver["cpu_s"].notna()]  # a run whose saved state's record is missing: left out
+        cpu = float(known["cpu_s"].sum())
+        held_s = float((known["wall_s"] * known["cores"]).sum())
         lines.append(f"solver runs: {len(solver)}, {float(solver['wall_s'].sum()):.0f} s of wall "
                      f"time, CPU {cpu:.0f} s of {held_s:.0f} core-seconds held "
                      f"({100 * cpu / held_s:.0f} %)")
