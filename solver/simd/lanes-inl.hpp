@@ -265,6 +265,44 @@ HWY_INLINE std::size_t put_touching(const Touching& out, std::size_t n, std::siz
   _mm512_storeu_pd(out.dy + n, _mm512_maskz_compress_pd(m, d.y.raw));
   _mm512_storeu_pd(out.dz + n, _mm512_maskz_compress_pd(m, d.z.raw));
   return n + std::size_t(__builtin_popcount(touch));
+#elif HWY_TARGET == HWY_AVX2
+  // a left-pack by table: per 4-bit mask, the source lane of each packed slot (as 32-bit lanes
+  // for the doubles, two a lane; slots past the touching ones repeat lane 0: slack)
+  struct PackTables {
+    alignas(32) std::int32_t d[16][8];
+    alignas(32) std::int32_t i[16][8];
+  };
+  static constexpr PackTables kPack = [] {
+    PackTables t{};
+    for (int m = 0; m < 16; ++m) {
+      int slot = 0;
+      for (int l = 0; l < 4; ++l) {
+        if (!((m >> l) & 1)) continue;
+        t.d[m][2 * slot] = 2 * l;
+        t.d[m][2 * slot + 1] = 2 * l + 1;
+        t.i[m][slot] = l;
+        ++slot;
+      }
+      for (int q = slot; q < 4; ++q) t.d[m][2 * q + 1] = 1;  // lane 0's two halves
+    }
+    return t;
+  }();
+  const __m256i pd = _mm256_load_si256(reinterpret_cast<const __m256i*>(kPack.d[touch & 0xFu]));
+  const __m256i pi = _mm256_load_si256(reinterpret_cast<const __m256i*>(kPack.i[touch & 0xFu]));
+  auto put_d = [&](double* to, __m256d v) {
+    _mm256_storeu_pd(to + n, _mm256_castps_pd(_mm256_permutevar8x32_ps(_mm256_castpd_ps(v), pd)));
+  };
+  auto put_i = [&](Index* to, __m128i v) {
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(to + n),
+                     _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(_mm256_castsi128_si256(v), pi)));
+  };
+  put_i(out.k, _mm_add_epi32(_mm_set1_epi32(int(k)), _mm_setr_epi32(0, 1, 2, 3)));
+  put_i(out.i, _mm_loadu_si128(reinterpret_cast<const __m128i*>(ia)));
+  put_i(out.j, _mm_loadu_si128(reinterpret_cast<const __m128i*>(ib)));
+  put_d(out.dx, d.x.raw);
+  put_d(out.dy, d.y.raw);
+  put_d(out.dz, d.z.raw);
+  return n + std::size_t(__builtin_popcount(touch & 0xFu));
 #else
   HWY_ALIGN double dx[kN], dy[kN], dz[kN];
   hn::Store(d.x, D(), dx);
