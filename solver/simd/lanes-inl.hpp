@@ -150,15 +150,11 @@ HWY_INLINE void store_idx3(const V3& v, double* b, const Index* id, unsigned mas
   // t0 = rows 0|2, t1 = 1|3, t2 = 4|6, t3 = 5|7 (x y z and a fourth that is not stored)
   const __m512d t0 = _mm512_unpacklo_pd(u0, u1), t1 = _mm512_unpackhi_pd(u0, u1);
   const __m512d t2 = _mm512_unpacklo_pd(u2, u3), t3 = _mm512_unpackhi_pd(u2, u3);
-  const bool all = (mask & 0xFFu) == 0xFFu;
   auto put = [&](int l, __m256d r) {
+    if (!((mask >> l) & 1u)) return;
     double* at = b + stride * std::ptrdiff_t(id[l]);
-    if (all) {
-      _mm_storeu_pd(at, _mm256_castpd256_pd128(r));
-      _mm_store_sd(at + 2, _mm256_extractf128_pd(r, 1));
-    } else {
-      _mm256_mask_storeu_pd(at, __mmask8(((mask >> l) & 1u) ? 0x7 : 0), r);
-    }
+    _mm_storeu_pd(at, _mm256_castpd256_pd128(r));
+    _mm_store_sd(at + 2, _mm256_extractf128_pd(r, 1));
   };
   put(0, _mm512_extractf64x4_pd(t0, 0));
   put(1, _mm512_extractf64x4_pd(t1, 0));
@@ -209,9 +205,11 @@ HWY_INLINE void store_idx3(const V3& v, double* b, const Index* id, unsigned mas
     put(3, r3);
     return;
   }
-  const __m256i m3 = _mm256_setr_epi64x(-1, -1, -1, 0), none = _mm256_setzero_si256();
   auto put = [&](int l, __m256d r) {
-    _mm256_maskstore_pd(b + stride * std::ptrdiff_t(id[l]), ((mask >> l) & 1u) ? m3 : none, r);
+    if (!((mask >> l) & 1u)) return;
+    double* at = b + stride * std::ptrdiff_t(id[l]);
+    _mm_storeu_pd(at, _mm256_castpd256_pd128(r));
+    _mm_store_sd(at + 2, _mm256_extractf128_pd(r, 1));
   };
   put(0, r0);
   put(1, r1);
