@@ -138,7 +138,7 @@ HWY_INLINE V3 load_idx3(const double* b, const Index* id, std::ptrdiff_t stride 
           V{_mm512_shuffle_f64x2(u0, u2, 0xDD)}};
 }
 /// Lane l of v to base[id[l]] for the lanes in mask, in lane order (a repeated index keeps
-/// the last lane's value): the transpose back, eight masked stores of three doubles.
+/// the last lane's value): the transpose back, per lane in the mask two plain stores (x y, z).
 HWY_INLINE void store_idx3(const V3& v, double* b, const Index* id, unsigned mask = 0xFFu,
                             std::ptrdiff_t stride = 3) {
   const __m512i pairs = _mm512_setr_epi64(0, 1, 4, 5, 2, 3, 6, 7);
@@ -192,19 +192,8 @@ HWY_INLINE void store_idx3(const V3& v, double* b, const Index* id, unsigned mas
   // rows: x y z (and a fourth that is not stored)
   const __m256d r0 = _mm256_unpacklo_pd(xz0, yy0), r1 = _mm256_unpackhi_pd(xz0, yy0);
   const __m256d r2 = _mm256_unpacklo_pd(xz1, yy1), r3 = _mm256_unpackhi_pd(xz1, yy1);
-  if ((mask & 0xFu) == 0xFu) {  // every lane: x y as one 128-bit store, z as one double
-    // (plain stores: a masked 256-bit store, vmaskmovpd, costs several times more on AMD's cores)
-    auto put = [&](int l, __m256d r) {
-      double* at = b + stride * std::ptrdiff_t(id[l]);
-      _mm_storeu_pd(at, _mm256_castpd256_pd128(r));
-      _mm_store_sd(at + 2, _mm256_extractf128_pd(r, 1));
-    };
-    put(0, r0);
-    put(1, r1);
-    put(2, r2);
-    put(3, r3);
-    return;
-  }
+  // per lane in the mask: x y as one 128-bit store, z as one double (plain stores: a masked
+  // 256-bit store, vmaskmovpd, costs several times more on AMD's cores)
   auto put = [&](int l, __m256d r) {
     if (!((mask >> l) & 1u)) return;
     double* at = b + stride * std::ptrdiff_t(id[l]);
