@@ -30,6 +30,7 @@
 #include "bonds/parallel_bond.hpp"
 #include "contact/contact_law.hpp"
 #include "contact/lane_laws.hpp"
+#include "core/balance.hpp"
 #include "core/system.hpp"
 #include "geometry/contact_geometry.hpp"
 #include "integrate/kick.hpp"
@@ -109,6 +110,8 @@ class Engine final : public EngineBase {
   std::size_t list_pairs() const override { return list_.size(); }
   void masses_changed(const System& s) override { VerletList::refresh_masses(s.p, list_); }
   const KernelTimes& times() const override { return times_; }
+  /// The pair passes' split of the rows between threads (tests fix it: TimedSplit::fix).
+  TimedSplit& pair_split() { return pair_split_; }
 
   void prime(System& s, Real dt) override;  // engine_step.hpp
   void step(System& s, Real dt) override;   // engine_step.hpp
@@ -235,6 +238,7 @@ class Engine final : public EngineBase {
   // gather is their weight alone); written by the pair pass before they are gathered
   std::vector<std::uint8_t> busy_;
   std::vector<std::vector<Index>> deferred_;  // per thread: particles gathered after the barrier
+  TimedSplit pair_split_;  // the pair passes' rows per thread, by their measured times
 };
 
 }  // namespace dem

@@ -51,10 +51,12 @@ inline void Engine<Law>::pair_pass(System& s, Real dt) {
     const simd::PairArrays pl{list_.i.data(), list_.j.data(), list_.rsum.data(), list_.m_star.data()};
     const simd::PairState ps{reinterpret_cast<double*>(hist_.data()), reinterpret_cast<double*>(fpair_.data()),
                              reinterpret_cast<double*>(arm_.data()), active_.data()};
+    pair_split_.begin(nthreads);
     team([&](std::size_t t, std::size_t nt) {
-      // each thread a run of whole rows (particles [plo, phi)), about np/nt pairs
-      const std::size_t plo = t == 0 ? 0 : row_split(np * t / nt);
-      const std::size_t phi = t + 1 == nt ? p.size() : row_split(np * (t + 1) / nt);
+      const double t_start = omp_get_wtime();
+      // each thread a run of whole rows (particles [plo, phi)), its share of the pairs
+      const std::size_t plo = t == 0 ? 0 : row_split(pair_split_.start(t, nt, np));
+      const std::size_t phi = t + 1 == nt ? p.size() : row_split(pair_split_.start(t + 1, nt, np));
       const std::size_t lo = list_.first_start[plo], hi = list_.first_start[phi];
       const simd::Touching tb = touching_[t].fit(hi - lo);
       Index* const touch = tb.k;  // a local cursor: no shared line written per pair
@@ -116,9 +118,11 @@ inline void Engine<Law>::pair_pass(System& s, Real dt) {
         gather_done(done);
       }
       gather_done(hi);
+      pair_split_.record(t, omp_get_wtime() - t_start, hi - lo);
       team_barrier();
       gather_deferred(s, t, nt);
     });
+    pair_split_.update();
   }
 }
 
@@ -176,13 +180,15 @@ inline void Engine<Law>::bridge_lane_pass(System& s, Real dt) {
     for (; a < n_apart; ++a) apart_pair(p, std::size_t(apart[a]));
     acting_[t] += n_touch + n_apart;
   };
+  pair_split_.begin(nthreads);
   team([&](std::size_t t, std::size_t nt) {
+    const double t_start = omp_get_wtime();
     const simd::Touching tb = touching_[t].fit(kBridgeChunk);
     std::vector<Index>& apart = apart_[t];
     apart.resize(kBridgeChunk + simd::kMaxWidth);  // the sweep writes a batch past the last
-    // each thread a run of whole rows (particles [plo, phi)), about np/nt pairs
-    const std::size_t plo = t == 0 ? 0 : row_split(np * t / nt);
-    const std::size_t phi = t + 1 == nt ? p.size() : row_split(np * (t + 1) / nt);
+    // each thread a run of whole rows (particles [plo, phi)), its share of the pairs
+    const std::size_t plo = t == 0 ? 0 : row_split(pair_split_.start(t, nt, np));
+    const std::size_t phi = t + 1 == nt ? p.size() : row_split(pair_split_.start(t + 1, nt, np));
     const std::size_t lo = list_.first_start[plo], hi = list_.first_start[phi];
     std::vector<Index>& later = deferred_[t];
     later.clear();
@@ -200,9 +206,11 @@ inline void Engine<Law>::bridge_lane_pass(System& s, Real dt) {
       }
     }
     for (; next < phi; ++next) later.push_back(Index(next));  // rows without pairs past hi
+    pair_split_.record(t, omp_get_wtime() - t_start, hi - lo);
     team_barrier();
     sparse ? gather_deferred<true>(s, t, nt) : gather_deferred<false>(s, t, nt);
   });
+  pair_split_.update();
 }
 
 /// The first particle whose row starts at or after pair k (rows are contiguous, by i).

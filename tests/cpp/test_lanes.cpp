@@ -248,12 +248,13 @@ dem::System lattice_in_die() {
 
 template <class L>
 dem::System run_engine(int threads, int steps, Real restitution, bool die = false,
-                       long* most_on_die = nullptr) {
+                       long* most_on_die = nullptr, double split = 0) {
   omp_set_num_threads(threads);
   dem::System s = die ? lattice_in_die() : lattice(8);
   const dem::Material mat{5170, 9.0e9, 0.29};
   const auto pp = L::make(dem::mix(mat, mat, 0.3, restitution));
   dem::Engine<L> eng(pp, pp, 12.5e-6, 0.0);
+  if (split > 0) eng.pair_split().fix({split});  // else the split follows the threads' times
   const Real dt = 1.0e-8;
   eng.prime(s, dt);
   for (int k = 0; k < steps; ++k) {
@@ -290,6 +291,19 @@ TEST(Lanes, EnginePairPassSameBitsAsScalarLoopWithOneAndTwoThreads) {
     for_each_lane_target([&] {
       EXPECT_TRUE(same_state(run_engine<Law>(1, 600, e), ref)) << "1 thread, e = " << e;
       EXPECT_TRUE(same_state(run_engine<Law>(2, 600, e), ref)) << "2 threads, e = " << e;
+    });
+  }
+}
+
+// The rows each thread takes follow the threads' measured times: under a fixed uneven split
+// (a tenth of the pairs to one thread, then to the other) the bits stay the reference's.
+TEST(Lanes, EnginePairPassSameBitsUnderAnUnevenSplit) {
+  dem::simd::force(dem::simd::Target::kScalar);
+  const dem::System ref = run_engine<ScalarHertzMindlin>(1, 600, 0.5);
+  for (double split : {0.1, 0.9}) {
+    EXPECT_TRUE(same_state(run_engine<Law>(2, 600, 0.5, false, nullptr, split), ref)) << "scalar path, split " << split;
+    for_each_lane_target([&] {
+      EXPECT_TRUE(same_state(run_engine<Law>(2, 600, 0.5, false, nullptr, split), ref)) << "split " << split;
     });
   }
 }

@@ -454,7 +454,8 @@ dem::System lattice_in_die() {
 
 /// spacing 0: the lattice in the die (exact_wall: the exact sphere-plate bridge).
 template <class L>
-dem::System run_engine(int threads, int steps, Real spacing, bool exact_wall = false, long* most_on_die = nullptr) {
+dem::System run_engine(int threads, int steps, Real spacing, bool exact_wall = false, long* most_on_die = nullptr,
+                       double split = 0) {
   omp_set_num_threads(threads);
   dem::System s = spacing > 0 ? lattice(8, spacing) : lattice_in_die();
   const auto pp = L::make(spec_of<L>());
@@ -466,6 +467,7 @@ dem::System run_engine(int threads, int steps, Real spacing, bool exact_wall = f
   Real reach = 0;
   if constexpr (L::Bridge::kEnabled) reach = dem::CapillaryPendular::reach(pp.b, pw.b, 28e-6);
   dem::Engine<L> eng(pp, pw, 12.5e-6, reach);
+  if (split > 0) eng.pair_split().fix({split});  // else the split follows the threads' times
   const Real dt = 1.0e-8;
   eng.prime(s, dt);
   for (int k = 0; k < steps; ++k) {
@@ -506,6 +508,24 @@ void check_engine_pairs() {
 }  // namespace
 
 TEST(PaperLanes, EnginePairPassSameBitsAsScalarLoopWithOneAndTwoThreads) { check_engine_pairs<Law>(); }
+
+// The rows each thread takes follow the threads' measured times: under a fixed uneven split
+// (a tenth of the pairs to one thread, then to the other) the bits stay the reference's, in a
+// squeezed bed and a loose one.
+TEST(PaperLanes, EnginePairPassSameBitsUnderAnUnevenSplit) {
+  for (Real spacing : {48e-6, 57e-6}) {
+    dem::simd::force(dem::simd::Target::kScalar);
+    const dem::System ref = run_engine<ScalarOf<Law>>(1, 600, spacing);
+    for (double split : {0.1, 0.9}) {
+      EXPECT_TRUE(same_state(run_engine<Law>(2, 600, spacing, false, nullptr, split), ref))
+          << "scalar path, spacing " << spacing << ", split " << split;
+      for_each_lane_target([&] {
+        EXPECT_TRUE(same_state(run_engine<Law>(2, 600, spacing, false, nullptr, split), ref))
+            << "spacing " << spacing << ", split " << split;
+      });
+    }
+  }
+}
 
 TEST(PaperLanes, WithoutRollingEnginePairPassSameBitsAsScalarLoop) { check_engine_pairs<LawNoRolling>(); }
 

@@ -1,7 +1,8 @@
 // The solver's team of threads (core/team.hpp): every thread of a team runs its share once, a
 // barrier orders what the threads write, the loops cover their range once each with
 // OpenMP's splits, the thread count follows omp_set_num_threads, and an exception on the
-// calling thread reaches the caller after the others are done.
+// calling thread reaches the caller after the others are done. The timed split of a range
+// (core/balance.hpp) moves its cuts toward even times.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -11,6 +12,7 @@
 #include <thread>
 #include <vector>
 
+#include "core/balance.hpp"
 #include "core/team.hpp"
 
 namespace {
@@ -112,6 +114,60 @@ TEST(Team, ExceptionOnTheCallerWaitsForTheOthers) {
   dem::team([&](std::size_t t, std::size_t) { part[t] = long(t) + 1; });
   sum = std::accumulate(part.begin(), part.end(), 0L);
   EXPECT_EQ(sum, 3);
+}
+
+// Thread 0 takes 3 s per item, thread 1 1 s: from even shares the cut moves halfway toward the
+// balance (a quarter of the items to thread 0) each pass, and settles there.
+TEST(TimedSplit, CutsMoveTowardEvenTimes) {
+  dem::TimedSplit sp;
+  const std::size_t n = 1000;
+  EXPECT_EQ(sp.start(0, 2, n), 0u);
+  EXPECT_EQ(sp.start(1, 2, n), 500u);  // even until a pass is timed
+  EXPECT_EQ(sp.start(2, 2, n), n);
+  double last = 0.5;
+  for (int pass = 0; pass < 12; ++pass) {
+    const std::size_t c = sp.start(1, 2, n);
+    sp.begin(2);
+    sp.record(0, 3.0 * double(c), c);
+    sp.record(1, 1.0 * double(n - c), n - c);
+    sp.update();
+    const double cut = double(sp.start(1, 2, n)) / double(n);
+    EXPECT_LT(cut, last + 1e-3) << "pass " << pass;
+    EXPECT_GT(cut, 0.25 - 2e-3) << "pass " << pass;
+    last = cut;
+  }
+  EXPECT_NEAR(last, 0.25, 3e-3);
+  // a pass with a thread that took no measurable time leaves the cuts alone
+  sp.begin(2);
+  sp.record(0, 0.0, 250);
+  sp.record(1, 1.0, 750);
+  sp.update();
+  EXPECT_NEAR(double(sp.start(1, 2, n)) / double(n), last, 1e-3);
+}
+
+// A thread that once took a thousand times as long (preempted) keeps a tenth of an even
+// share, and fixed cuts do not move.
+TEST(TimedSplit, FloorAndFixedCuts) {
+  dem::TimedSplit sp;
+  for (int pass = 0; pass < 20; ++pass) {
+    sp.begin(2);
+    sp.record(0, 1000.0, sp.start(1, 2, 1000));
+    sp.record(1, 1.0, 1000 - sp.start(1, 2, 1000));
+    sp.update();
+  }
+  EXPECT_GE(sp.start(1, 2, 1000), 40u);
+  dem::TimedSplit fixed;
+  fixed.fix({0.1, 0.6});
+  for (int pass = 0; pass < 3; ++pass) {
+    fixed.begin(3);
+    fixed.record(0, 1.0, 100);
+    fixed.record(1, 1.0, 500);
+    fixed.record(2, 10.0, 400);
+    fixed.update();
+  }
+  EXPECT_EQ(fixed.start(1, 3, 1000), 100u);
+  EXPECT_EQ(fixed.start(2, 3, 1000), 600u);
+  EXPECT_EQ(fixed.start(3, 3, 1000), 1000u);
 }
 
 }  // namespace
