@@ -38,7 +38,8 @@ class TimedSplit {
   }
 
   /// After the team: move the cuts halfway toward shares in proportion to the measured rates.
-  /// A pass with a thread that had no items or no measurable time leaves them where they are.
+  /// A pass with a thread that took no measurable time leaves them where they are; one with a
+  /// thread that had no items puts them back to even shares.
   /// No share falls below a tenth of an even one (a thread that was preempted once recovers).
   void update() {
     const std::size_t nt = timed_.size();
@@ -47,15 +48,21 @@ class TimedSplit {
       cut_.resize(nt + 1);
       for (std::size_t t = 0; t <= nt; ++t) cut_[t] = double(t) / double(nt);
     }
-    std::vector<double> rate(nt);
+    rate_.resize(nt);
+    share_.resize(nt);
+    std::vector<double>& rate = rate_;
+    std::vector<double>& share = share_;
     double total = 0;
     for (std::size_t t = 0; t < nt; ++t) {
-      if (!(timed_[t].items > 0 && timed_[t].seconds > 0)) return;
+      if (!(timed_[t].items > 0)) {  // a range too short to share: even shares again
+        cut_.clear();
+        return;
+      }
+      if (!(timed_[t].seconds > 0)) return;
       rate[t] = timed_[t].items / timed_[t].seconds;
       total += rate[t];
     }
     const double floor = 0.1 / double(nt);
-    std::vector<double> share(nt);
     double sum = 0;
     for (std::size_t t = 0; t < nt; ++t) {
       const double now = cut_[t + 1] - cut_[t];
@@ -82,6 +89,7 @@ class TimedSplit {
   };
   std::vector<double> cut_;  // nt + 1 fractions of the range, cut_[0] = 0, cut_[nt] = 1
   std::vector<Timed> timed_;
+  std::vector<double> rate_, share_;  // update()'s, kept to spare an allocation a pass
   bool fixed_ = false;
 };
 

@@ -143,6 +143,12 @@ TEST(TimedSplit, CutsMoveTowardEvenTimes) {
   sp.record(1, 1.0, 750);
   sp.update();
   EXPECT_NEAR(double(sp.start(1, 2, n)) / double(n), last, 1e-3);
+  // one with a thread that had no items puts the cuts back to even
+  sp.begin(2);
+  sp.record(0, 1.0, 3);
+  sp.record(1, 1.0, 0);
+  sp.update();
+  EXPECT_EQ(sp.start(1, 2, n), 500u);
 }
 
 // A thread that once took a thousand times as long (preempted) keeps a tenth of an even
