@@ -239,6 +239,7 @@ class Engine final : public EngineBase {
   std::vector<std::uint8_t> busy_;
   std::vector<std::vector<Index>> deferred_;  // per thread: particles gathered after the barrier
   TimedSplit pair_split_;  // the pair passes' rows per thread, by their measured times
+  int moved_ = -1;  // the last drift's displacement test (1: rebuild), -1 when not made
 };
 
 }  // namespace dem

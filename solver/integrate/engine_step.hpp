@@ -11,6 +11,7 @@ namespace dem {
 template <class Law>
 inline void Engine<Law>::prime(System& s, Real dt) {
   const std::size_t n = s.p.size();
+  moved_ = -1;  // positions may have changed outside a step
   for (int w = 0; w < Walls::kCount; ++w) {
     wall_hist_[w].resize(n);
     wall_active_[w].resize(n, 0);
@@ -40,13 +41,22 @@ inline void Engine<Law>::step_impl(System& s, Real dt) {
   const bool lanes = simd::lanes();
   simd::ParticleArrays pa = arrays(p);
   double t0 = omp_get_wtime();
+  // in lanes the drift also makes the list's displacement test (forces() reads moved_)
+  const double* xb = lanes ? reinterpret_cast<const double*>(verlet_.build_positions(n)) : nullptr;
+  const double lim2 = verlet_.rebuild_limit2();
+  int moved = 0;
   team([&](std::size_t t, std::size_t nt) {
     const auto [i0, i1] = thread_particles(n, nt, t);
-    if (lanes)
-      simd::kick_first(pa, i0, i1, h, dt, alpha, kDamp, kRot);
-    else
+    if (lanes) {
+      if (simd::kick_first(pa, i0, i1, h, dt, alpha, kDamp, kRot, xb, lim2)) {
+#pragma omp atomic write
+        moved = 1;
+      }
+    } else {
       kick::first<kDamp, kRot>(p, i0, i1, h, dt, alpha);
+    }
   });
+  moved_ = xb ? moved : -1;
   s.walls.top_z += s.walls.top_vz * dt;
   times_.integrate += omp_get_wtime() - t0;
   forces(s, dt);
@@ -87,7 +97,9 @@ template <class Law>
 template <class Law>
 inline void Engine<Law>::forces(System& s, Real dt) {
   double t0 = omp_get_wtime();
-  if (!built_once_ || verlet_.needs_rebuild(s.p) || walls_moved(s.walls)) {
+  const int moved = moved_;  // the step's drift made the test (step_impl), or -1
+  moved_ = -1;
+  if (!built_once_ || (moved >= 0 ? moved != 0 : verlet_.needs_rebuild(s.p)) || walls_moved(s.walls)) {
     built_once_ = true;
     rebuild(s);
   }

@@ -12,7 +12,7 @@ namespace dem {
 
 bool VerletList::needs_rebuild(const Particles& p) const {
   if (x_build_.size() != p.size()) return true;
-  const Real lim2 = 0.25 * skin_ * skin_;
+  const Real lim2 = rebuild_limit2();
   const std::size_t n = p.size();
   std::atomic<int> any{0};  // team() runs one thread on the caller
   team([&](std::size_t t, std::size_t nt) {

@@ -42,6 +42,11 @@ class VerletList {
 
   /// True when some particle moved more than skin/2 since the last build.
   bool needs_rebuild(const Particles& p) const;
+  /// needs_rebuild's test, for a kernel that makes it where it moves the particles: a particle
+  /// has moved too far when (x - build_positions(n)[k]).squaredNorm() > rebuild_limit2().
+  /// nullptr when the list was built for another particle count (needs_rebuild is true).
+  const Vec3* build_positions(std::size_t n) const { return x_build_.size() == n ? x_build_.data() : nullptr; }
+  Real rebuild_limit2() const { return 0.25 * skin_ * skin_; }
 
   /// Sort particles in cell order (returns the permutation applied, see
   /// Particles::permute) and build the list. `sticky` (sorted pair_key()s of particle

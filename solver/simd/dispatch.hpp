@@ -193,8 +193,11 @@ std::size_t paper_die(const Index* cand, std::size_t q0, std::size_t q1, double 
 
 /// The first half kick and drift of velocity Verlet for the particles [i0, i1), with Cundall's
 /// local damping alpha when damp, the rotation when rot: v += h/m F, x += dt v, w += h/I T.
-void kick_first(const ParticleArrays& p, std::size_t i0, std::size_t i1, double h, double dt,
-                double alpha, bool damp, bool rot);
+/// With x_build (3 doubles a particle, the list's positions at its last build), true when a
+/// particle's new position is more than sqrt(lim2) from it: VerletList::needs_rebuild's test,
+/// made while the positions are in registers (false without x_build).
+bool kick_first(const ParticleArrays& p, std::size_t i0, std::size_t i1, double h, double dt,
+                double alpha, bool damp, bool rot, const double* x_build = nullptr, double lim2 = 0);
 /// The second half kick; true when a particle moves more than 0.2 of its radius in a step.
 bool kick_second(const ParticleArrays& p, std::size_t i0, std::size_t i1, double h, double dt,
                  double alpha, bool damp, bool rot);

@@ -207,17 +207,36 @@ HWY_INLINE bool second_one(const ParticleArrays& p, std::size_t i, double h, dou
   return !(v->squaredNorm() * dt * dt < 0.04 * p.r[i] * p.r[i]);  // also catches NaN
 }
 
-template <bool kDamp, bool kRot>
-void first_range(const ParticleArrays& p, std::size_t i0, std::size_t i1, double h, double dt, double alpha) {
-  const V al = splat(alpha), hs = splat(h), dts = splat(dt);
+/// kMoved: also whether a new position is more than sqrt(lim2) from x_build's (the list's test,
+/// (x - x_build).squaredNorm() > lim2, with the same operations).
+template <bool kDamp, bool kRot, bool kMoved>
+bool first_range(const ParticleArrays& p, std::size_t i0, std::size_t i1, double h, double dt, double alpha,
+                 const double* x_build, double lim2) {
+  const V al = splat(alpha), hs = splat(h), dts = splat(dt), lim = splat(lim2);
+  M moved = hn::FirstN(D(), 0);
   std::size_t i = i0;
   for (; i + kN <= i1; i += kN) {
     kick_rows<kDamp>(p.v + 3 * i, p.f + 3 * i, hs * hn::LoadU(D(), p.inv_m + i), al);
     const V3 x = load_rows(p.x + 3 * i), v = load_rows(p.v + 3 * i);
-    store_rows(x + dts * v, p.x + 3 * i);
+    const V3 xn = x + dts * v;
+    store_rows(xn, p.x + 3 * i);
+    if constexpr (kMoved) moved = hn::Or(moved, hn::Gt(squared_norm(xn - load_rows(x_build + 3 * i)), lim));
     if constexpr (kRot) kick_rows<kDamp>(p.w + 3 * i, p.t + 3 * i, hs * hn::LoadU(D(), p.inv_I + i), al);
   }
-  for (; i < i1; ++i) first_one<kDamp, kRot>(p, i, h, dt, alpha);
+  bool any = kMoved && !hn::AllFalse(D(), moved);
+  for (; i < i1; ++i) {
+    first_one<kDamp, kRot>(p, i, h, dt, alpha);
+    if constexpr (kMoved)
+      any |= (reinterpret_cast<const Vec3*>(p.x)[i] - reinterpret_cast<const Vec3*>(x_build)[i]).squaredNorm() > lim2;
+  }
+  return any;
+}
+
+template <bool kDamp, bool kRot>
+bool first_range(const ParticleArrays& p, std::size_t i0, std::size_t i1, double h, double dt, double alpha,
+                 const double* x_build, double lim2) {
+  return x_build ? first_range<kDamp, kRot, true>(p, i0, i1, h, dt, alpha, x_build, lim2)
+                 : first_range<kDamp, kRot, false>(p, i0, i1, h, dt, alpha, nullptr, 0);
 }
 
 template <bool kDamp, bool kRot>
@@ -237,12 +256,13 @@ bool second_range(const ParticleArrays& p, std::size_t i0, std::size_t i1, doubl
   return bad;
 }
 
-void KickFirst(const ParticleArrays& p, std::size_t i0, std::size_t i1, double h, double dt, double alpha,
-               bool damp, bool rot) {
+bool KickFirst(const ParticleArrays& p, std::size_t i0, std::size_t i1, double h, double dt, double alpha,
+               bool damp, bool rot, const double* xb, double lim2) {
   if (damp)
-    rot ? first_range<true, true>(p, i0, i1, h, dt, alpha) : first_range<true, false>(p, i0, i1, h, dt, alpha);
-  else
-    rot ? first_range<false, true>(p, i0, i1, h, dt, alpha) : first_range<false, false>(p, i0, i1, h, dt, alpha);
+    return rot ? first_range<true, true>(p, i0, i1, h, dt, alpha, xb, lim2)
+               : first_range<true, false>(p, i0, i1, h, dt, alpha, xb, lim2);
+  return rot ? first_range<false, true>(p, i0, i1, h, dt, alpha, xb, lim2)
+             : first_range<false, false>(p, i0, i1, h, dt, alpha, xb, lim2);
 }
 
 bool KickSecond(const ParticleArrays& p, std::size_t i0, std::size_t i1, double h, double dt, double alpha,
@@ -409,9 +429,9 @@ std::size_t hertz_mindlin_die(const Index* cand, std::size_t q0, std::size_t q1,
                               double dt) {
   return HWY_DYNAMIC_DISPATCH(HertzMindlinDie)(cand, q0, q1, rc, p, pw, xi, act, wall_f, wall_touch, acc, dt);
 }
-void kick_first(const ParticleArrays& p, std::size_t i0, std::size_t i1, double h, double dt, double alpha,
-                bool damp, bool rot) {
-  HWY_DYNAMIC_DISPATCH(KickFirst)(p, i0, i1, h, dt, alpha, damp, rot);
+bool kick_first(const ParticleArrays& p, std::size_t i0, std::size_t i1, double h, double dt, double alpha,
+                bool damp, bool rot, const double* x_build, double lim2) {
+  return HWY_DYNAMIC_DISPATCH(KickFirst)(p, i0, i1, h, dt, alpha, damp, rot, x_build, lim2);
 }
 bool kick_second(const ParticleArrays& p, std::size_t i0, std::size_t i1, double h, double dt, double alpha,
                  bool damp, bool rot) {

@@ -114,6 +114,45 @@ TEST(Kick, EveryLaneRaisesTheInstabilityFlag) {
   });
 }
 
+// The drift's displacement test (kick_first with the list's build positions) against the
+// list's own (VerletList::needs_rebuild's expression), per lane and in the tail: each particle
+// in turn put just past the limit, then exactly on it (not past: >), on every target.
+TEST(Kick, DriftMakesTheListsDisplacementTest) {
+  for_each_lane_target([] {
+    const std::size_t n = 8 * 3 + 5;
+    const Real dt = 1.0349e-8, h = 0.5 * dt, lim2 = 0.25 * 12.5e-6 * 12.5e-6;
+    std::mt19937_64 rng(11);
+    const Particles start = make(rng, n);
+    auto list_test = [&](const Particles& q, const std::vector<dem::Vec3>& xb) {
+      bool any = false;
+      for (std::size_t k = 0; k < n; ++k) any |= (q.x[k] - xb[k]).squaredNorm() > lim2;
+      return any;
+    };
+    int raised = 0;
+    for (std::size_t i = 0; i < n; ++i)
+      for (int kind = 0; kind < 3; ++kind) {
+        Particles q = start;
+        // the build positions: where the drift will take each particle, minus a small offset
+        Particles probe = start;
+        dem::kick::first<true, true>(probe, 0, n, h, dt, 0.7);
+        std::vector<dem::Vec3> xb(probe.x);
+        const Real d = std::sqrt(lim2);
+        if (kind == 0) xb[i].x() -= 1.01 * d;  // past the limit
+        if (kind == 1) xb[i].y() -= d;         // on it, as rounding gives it
+        if (kind == 2) xb[i].z() -= 0.99 * d;  // inside
+        const bool want = list_test(probe, xb);
+        const bool got = dem::simd::kick_first(arrays(q), 0, n, h, dt, 0.7, true, true,
+                                               reinterpret_cast<const double*>(xb.data()), lim2);
+        EXPECT_EQ(got, want) << "particle " << i << ", kind " << kind;
+        EXPECT_EQ(std::memcmp(q.x.data(), probe.x.data(), n * sizeof(dem::Vec3)), 0);
+        raised += got;
+      }
+    EXPECT_GE(raised, int(n));  // every particle raised it when past the limit
+    Particles q = start;
+    EXPECT_FALSE(dem::simd::kick_first(arrays(q), 0, n, h, dt, 0.7, true, true));  // no build positions
+  });
+}
+
 }  // namespace
 
 namespace {
