@@ -52,6 +52,15 @@ struct KernelTimes {
   double total() const { return neighbor + pairs + gather_walls + integrate + bonds; }
 };
 
+/// No index in both ascending lists (the walls' candidates, built in particle order).
+inline bool disjoint(const std::vector<Index>& a, const std::vector<Index>& b) {
+  for (std::size_t u = 0, v = 0; u < a.size() && v < b.size();) {
+    if (a[u] == b[v]) return false;
+    a[u] < b[v] ? ++u : ++v;
+  }
+  return true;
+}
+
 class EngineBase {
  public:
   virtual ~EngineBase() = default;
@@ -112,6 +121,8 @@ class Engine final : public EngineBase {
   const KernelTimes& times() const override { return times_; }
   /// The pair passes' split of the rows between threads (tests fix it: TimedSplit::fix).
   TimedSplit& pair_split() { return pair_split_; }
+  /// No particle is a candidate of both punches: their contacts run at the same time.
+  bool punches_apart() const { return punches_apart_; }
 
   void prime(System& s, Real dt) override;  // engine_step.hpp
   void step(System& s, Real dt) override;   // engine_step.hpp
@@ -206,6 +217,7 @@ class Engine final : public EngineBase {
   std::vector<History> wall_hist_[Walls::kCount];
   std::vector<std::uint8_t> wall_active_[Walls::kCount];
   std::vector<Index> cand_[Walls::kCount];
+  bool punches_apart_ = false;  // no particle is a candidate of both punches (set with cand_)
   std::vector<Vec3> wall_f_[Walls::kCount];
   std::vector<std::uint8_t> wall_touch_[Walls::kCount];  // per candidate: surfaces touch
   std::vector<Real> wall_fn_[Walls::kCount], wall_ft_[Walls::kCount], wall_ov_[Walls::kCount],

@@ -207,6 +207,7 @@ inline void Engine<Law>::rebuild(System& s) {
     wall_f_[w].assign(cand_[w].size(), Vec3::Zero());
     wall_touch_[w].assign(cand_[w].size(), 0);
   }
+  punches_apart_ = disjoint(cand_[Walls::kBottom], cand_[Walls::kTop]);
   walls_build_ = wl;
 }
 
@@ -249,6 +250,7 @@ inline void Engine<Law>::state(A& a, const BondSpec& spec) {
       wall_f_[w].assign(cand_[w].size(), Vec3::Zero());
       wall_touch_[w].assign(cand_[w].size(), 0);
     }
+    punches_apart_ = disjoint(cand_[Walls::kBottom], cand_[Walls::kTop]);
     bonds_.reset();
     if (has_bonds) bonds_ = std::make_unique<BondSet>(spec);
   }

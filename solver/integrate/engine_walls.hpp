@@ -24,8 +24,13 @@ inline ContactGeometry Engine<Law>::wall_geometry(const System& s, int w, std::s
 /// thread whose kicks hold its first particle (the kicks' static split), so the particle's
 /// lines stay in that core's cache: the bottom's candidates are the lowest cells, the
 /// first particles of the cell order, and an even split of them sent half to the other core.
+/// A particle's wall forces add in the walls' order (bottom, top, die), each wall after a
+/// barrier; where no particle is a candidate of both punches (any bed taller than a particle)
+/// the top needs none after the bottom: the bottom's blocks (the first particles, the first
+/// thread's) and the top's (the last, the last thread's) run at the same time.
 template <class Law>
 inline void Engine<Law>::wall_pass(System& s, Real dt) {
+  static_assert(Walls::kBottom == 0 && Walls::kTop == 1, "the punches are the first two walls");
   WallAcc part[Walls::kCount][kWallBlocks];
   const std::size_t n = s.p.size();
   const std::size_t nb = (n + kBatch - 1) / kBatch;  // the kicks' batches
@@ -49,7 +54,7 @@ inline void Engine<Law>::wall_pass(System& s, Real dt) {
                      : w == Walls::kBottom ? wall_block<Walls::kBottom>(s, q0, q1, dt)
                                            : wall_block<Walls::kTop>(s, q0, q1, dt);
       }
-      team_barrier();
+      if (w != Walls::kBottom || !punches_apart_) team_barrier();
     }
   });
   WallLoads loads;

@@ -246,6 +246,34 @@ dem::System lattice_in_die() {
   return s;
 }
 
+/// The lattice between the two punches, both pressing 1 um into its outermost particles: the
+/// whole lattice (punches apart) or its lowest layer alone (every particle a candidate of both).
+dem::System lattice_between_punches(bool one_layer) {
+  const dem::System l = lattice(8);
+  std::vector<std::size_t> keep;
+  for (std::size_t q = 0; q < l.p.size(); ++q)
+    if (!one_layer || q < 64) keep.push_back(q);
+  dem::System s;
+  s.p.resize(keep.size());
+  Real lo = 1, hi = -1;
+  for (std::size_t q = 0; q < keep.size(); ++q) {
+    s.p.id[q] = std::int64_t(q);
+    s.p.r[q] = l.p.r[keep[q]];
+    s.p.x[q] = l.p.x[keep[q]];
+    s.p.v[q] = l.p.v[keep[q]];
+    s.p.w[q] = l.p.w[keep[q]];
+    lo = std::min(lo, s.p.x[q].z() - s.p.r[q]);
+    hi = std::max(hi, s.p.x[q].z() + s.p.r[q]);
+  }
+  s.p.set_mass(5170, 1.0);
+  for (bool& a : s.walls.active) a = false;
+  s.walls.active[dem::Walls::kBottom] = s.walls.active[dem::Walls::kTop] = true;
+  s.walls.bottom_z = lo + 1e-6;
+  s.walls.top_z = hi - 1e-6;
+  s.walls.top_vz = -0.05;
+  return s;
+}
+
 template <class L>
 dem::System run_engine(int threads, int steps, Real restitution, bool die = false,
                        long* most_on_die = nullptr, double split = 0) {
@@ -321,6 +349,50 @@ TEST(Lanes, EngineDieWallSameBitsAsScalarLoopWithOneAndTwoThreads) {
         const dem::System lanes = run_engine<Law>(threads, 600, e, true);
         EXPECT_TRUE(same_state(lanes, ref)) << threads << " thread(s), e = " << e;
         EXPECT_TRUE(same_loads(lanes, ref)) << threads << " thread(s), e = " << e;
+      }
+    });
+  }
+}
+
+// With no particle a candidate of both punches their contacts run at the same time, each on
+// the thread of its particles; with one layer between them every particle touches both and
+// they run one after the other. Either way the bits and the punch loads are the scalar
+// reference's, with 1 and 2 threads.
+TEST(Lanes, EnginePunchesSameBitsWithOneAndTwoThreads) {
+  for (bool one_layer : {false, true}) {
+    auto run = [&](auto law, int threads, bool* apart) {
+      using L = decltype(law);
+      omp_set_num_threads(threads);
+      dem::System s = lattice_between_punches(one_layer);
+      const dem::Material mat{5170, 9.0e9, 0.29};
+      const auto pp = L::make(dem::mix(mat, mat, 0.3, 0.5));
+      dem::Engine<L> eng(pp, pp, 12.5e-6, 0.0);
+      const Real dt = 1.0e-8;
+      eng.prime(s, dt);
+      long most = 0;
+      for (int k = 0; k < 400; ++k) {
+        eng.step(s, dt);
+        most = std::max(most, std::min(s.loads.n_top, s.loads.n_bottom));  // the top moves at top_vz
+      }
+      EXPECT_GE(most, 8) << "both punches must carry contacts";
+      if (apart) *apart = eng.punches_apart();
+      return s;
+    };
+    auto same_punch_loads = [](const dem::System& a, const dem::System& b) {
+      return same_bits(a.loads.top, b.loads.top) && same_bits(a.loads.bottom, b.loads.bottom) &&
+             a.loads.n_top == b.loads.n_top && a.loads.n_bottom == b.loads.n_bottom;
+    };
+    dem::simd::force(dem::simd::Target::kScalar);
+    bool apart = !one_layer;
+    const dem::System ref = run(ScalarHertzMindlin{}, 1, &apart);
+    EXPECT_EQ(apart, !one_layer) << (one_layer ? "one layer" : "whole lattice");
+    const dem::System two = run(ScalarHertzMindlin{}, 2, nullptr);
+    EXPECT_TRUE(same_state(two, ref) && same_punch_loads(two, ref)) << "scalar path, 2 threads, one layer " << one_layer;
+    for_each_lane_target([&] {
+      for (int threads : {1, 2}) {
+        const dem::System lanes = run(Law{}, threads, nullptr);
+        EXPECT_TRUE(same_state(lanes, ref) && same_punch_loads(lanes, ref))
+            << threads << " thread(s), one layer " << one_layer;
       }
     });
   }
