@@ -137,7 +137,8 @@ class Engine final : public EngineBase {
   template <bool kDamp, bool kRot>
   void step_impl(System& s, Real dt);
   [[noreturn]] void report_instability(const System& s, Real dt) const;
-  void forces(System& s, Real dt);
+  /// moments = false: the moment laws' moments are left to the caller (moments_range)
+  void forces(System& s, Real dt, bool moments = true);
   bool walls_moved(const Walls& w) const;
   void rebuild(System& s);
 
@@ -156,6 +157,7 @@ class Engine final : public EngineBase {
   template <bool kSkipIdle = false>
   void gather_deferred(System& s, std::size_t t, std::size_t nt);
   void apply_moments(System& s, Real dt);
+  void moments_range(System& s, Real dt, std::size_t i0, std::size_t i1);
 
   /// The wall loads of a block of candidates: force components and the touching count.
   struct WallAcc {
@@ -202,6 +204,7 @@ class Engine final : public EngineBase {
   static constexpr std::size_t kWallBlocks = 64;
   /// Particles per batch of the kicks' static split between threads.
   static constexpr std::size_t kBatch = 8;
+  static constexpr std::size_t kMomentBlock = 512;  // particles: their torques, spins stay in L1
 
   Params pp_, pw_;
   KernelTimes times_;

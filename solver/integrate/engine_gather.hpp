@@ -86,22 +86,27 @@ inline void Engine<Law>::gather_deferred(System& s, std::size_t t, std::size_t n
 /// Moment laws act after the walls added theirs, limited per particle.
 template <class Law>
 inline void Engine<Law>::apply_moments(System& s, Real dt) {
+  team([&](std::size_t t, std::size_t nt) {
+    const auto [i0, i1] = thread_particles(s.p.size(), nt, t);
+    moments_range(s, dt, i0, i1);
+  });
+}
+
+/// The moments of particles [i0, i1): each particle's own, so any split gives the same bits.
+template <class Law>
+inline void Engine<Law>::moments_range(System& s, Real dt, std::size_t i0, std::size_t i1) {
   Particles& p = s.p;
-  const std::size_t n = p.size();
   const bool capped = Law::moments_capped(pp_);
   const bool lanes = Law::Rolling::kParticleCap && capped && simd::lanes();
-  team([&](std::size_t t, std::size_t nt) {
-    const auto [i0, i1] = thread_particles(n, nt, t);
-    if (lanes) {  // the same bits
-      simd::add_capped_moments(reinterpret_cast<const double*>(roll_.data()),
-                               reinterpret_cast<const double*>(p.w.data()), p.inv_I.data(),
-                               reinterpret_cast<double*>(p.t.data()), i0, i1, dt);
-    } else if (capped) {
-      for (std::size_t i = i0; i < i1; ++i) p.t[i] += Law::limit_moments(roll_[i], p.w[i], p.inv_I[i], dt);
-    } else {
-      for (std::size_t i = i0; i < i1; ++i) p.t[i] += roll_[i];
-    }
-  });
+  if (lanes) {  // the same bits
+    simd::add_capped_moments(reinterpret_cast<const double*>(roll_.data()),
+                             reinterpret_cast<const double*>(p.w.data()), p.inv_I.data(),
+                             reinterpret_cast<double*>(p.t.data()), i0, i1, dt);
+  } else if (capped) {
+    for (std::size_t i = i0; i < i1; ++i) p.t[i] += Law::limit_moments(roll_[i], p.w[i], p.inv_I[i], dt);
+  } else {
+    for (std::size_t i = i0; i < i1; ++i) p.t[i] += roll_[i];
+  }
 }
 
 }  // namespace dem

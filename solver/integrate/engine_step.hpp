@@ -59,14 +59,30 @@ inline void Engine<Law>::step_impl(System& s, Real dt) {
   moved_ = xb ? moved : -1;
   s.walls.top_z += s.walls.top_vz * dt;
   times_.integrate += omp_get_wtime() - t0;
-  forces(s, dt);
+  // without bonds (which add theirs after the moments) each thread adds its particles' rolling
+  // moments in the second kick's region, a cache-sized block at a time before that block's
+  // kick: one region and one pass over the torques less a step, the same additions in order
+  const bool late_moments = Law::kMoments && !bonds_;
+  forces(s, dt, !late_moments);
   pa = arrays(p);  // a list build re-sorts the particles into new arrays
   t0 = omp_get_wtime();
   int bad = 0;
   team([&](std::size_t t, std::size_t nt) {
     const auto [i0, i1] = thread_particles(n, nt, t);
-    const int mine = int(lanes ? simd::kick_second(pa, i0, i1, h, dt, alpha, kDamp, kRot)
-                               : kick::second<kDamp, kRot>(p, i0, i1, h, dt, alpha));
+    int mine = 0;
+    if constexpr (Law::kMoments) {
+      if (late_moments) {
+        for (std::size_t b0 = i0; b0 < i1; b0 += kMomentBlock) {
+          const std::size_t b1 = std::min(i1, b0 + kMomentBlock);
+          moments_range(s, dt, b0, b1);
+          mine |= int(lanes ? simd::kick_second(pa, b0, b1, h, dt, alpha, kDamp, kRot)
+                            : kick::second<kDamp, kRot>(p, b0, b1, h, dt, alpha));
+        }
+      }
+    }
+    if (!(Law::kMoments && late_moments))
+      mine = int(lanes ? simd::kick_second(pa, i0, i1, h, dt, alpha, kDamp, kRot)
+                       : kick::second<kDamp, kRot>(p, i0, i1, h, dt, alpha));
     if (mine) {
 #pragma omp atomic
       bad |= mine;
@@ -95,7 +111,7 @@ template <class Law>
 }
 
 template <class Law>
-inline void Engine<Law>::forces(System& s, Real dt) {
+inline void Engine<Law>::forces(System& s, Real dt, bool moments) {
   double t0 = omp_get_wtime();
   const int moved = moved_;  // the step's drift made the test (step_impl), or -1
   moved_ = -1;
@@ -112,7 +128,9 @@ inline void Engine<Law>::forces(System& s, Real dt) {
     if (!gathered_) gather(s);  // the scalar one-sweep pass gathers after
   }
   wall_pass(s, dt);
-  if constexpr (Law::kMoments) apply_moments(s, dt);
+  if constexpr (Law::kMoments) {
+    if (moments) apply_moments(s, dt);
+  }
   t1 = omp_get_wtime();
   times_.gather_walls += t1 - t0;
   if (bonds_) {
