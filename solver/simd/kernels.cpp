@@ -175,14 +175,16 @@ HWY_INLINE V damped(V f, V v, V alpha) {
   }
 }
 
-/// v += c F (damped) for kN particles (3 doubles each), in place.
+/// v += c F (damped) for kN particles (3 doubles each), in place; returns the new v (no reload
+/// through the rows' shuffles).
 template <bool kDamp>
-HWY_INLINE void kick_rows(double* v, const double* f, V c, V alpha) {
+HWY_INLINE V3 kick_rows(double* v, const double* f, V c, V alpha) {
   V3 vv = load_rows(v);
   const V3 ff = load_rows(f);
   vv = {vv.x + c * damped<kDamp>(ff.x, vv.x, alpha), vv.y + c * damped<kDamp>(ff.y, vv.y, alpha),
         vv.z + c * damped<kDamp>(ff.z, vv.z, alpha)};
   store_rows(vv, v);
+  return vv;
 }
 
 /// The scalar kicks on raw arrays: kick.hpp's first_one / second_one.
@@ -216,9 +218,8 @@ bool first_range(const ParticleArrays& p, std::size_t i0, std::size_t i1, double
   M moved = hn::FirstN(D(), 0);
   std::size_t i = i0;
   for (; i + kN <= i1; i += kN) {
-    kick_rows<kDamp>(p.v + 3 * i, p.f + 3 * i, hs * hn::LoadU(D(), p.inv_m + i), al);
-    const V3 x = load_rows(p.x + 3 * i), v = load_rows(p.v + 3 * i);
-    const V3 xn = x + dts * v;
+    const V3 v = kick_rows<kDamp>(p.v + 3 * i, p.f + 3 * i, hs * hn::LoadU(D(), p.inv_m + i), al);
+    const V3 xn = load_rows(p.x + 3 * i) + dts * v;
     store_rows(xn, p.x + 3 * i);
     if constexpr (kMoved) moved = hn::Or(moved, hn::Gt(squared_norm(xn - load_rows(x_build + 3 * i)), lim));
     if constexpr (kRot) kick_rows<kDamp>(p.w + 3 * i, p.t + 3 * i, hs * hn::LoadU(D(), p.inv_I + i), al);
@@ -245,9 +246,8 @@ bool second_range(const ParticleArrays& p, std::size_t i0, std::size_t i1, doubl
   M ok = hn::FirstN(D(), kN);
   std::size_t i = i0;
   for (; i + kN <= i1; i += kN) {
-    kick_rows<kDamp>(p.v + 3 * i, p.f + 3 * i, hs * hn::LoadU(D(), p.inv_m + i), al);
+    const V3 v = kick_rows<kDamp>(p.v + 3 * i, p.f + 3 * i, hs * hn::LoadU(D(), p.inv_m + i), al);
     if constexpr (kRot) kick_rows<kDamp>(p.w + 3 * i, p.t + 3 * i, hs * hn::LoadU(D(), p.inv_I + i), al);
-    const V3 v = load_rows(p.v + 3 * i);
     const V r = hn::LoadU(D(), p.r + i);
     ok = hn::And(ok, hn::Lt(squared_norm(v) * dts * dts, splat(0.04) * r * r));
   }
