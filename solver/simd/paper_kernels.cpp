@@ -379,6 +379,19 @@ std::size_t PaperDie(const Index* cand, std::size_t q0, std::size_t q1, double r
     const unsigned bridged = bridge ? bits(hn::Gt(vol0, zero())) & ~touch : 0u;
     unsigned was = 0;
     for (std::size_t l = 0; l < kN; ++l) was |= unsigned(act[ci[l]] != 0) << l;
+    if ((touch | bridged) == 0) {  // all apart, none bridged (most of a falling column's batches)
+      // what the lane loop below does for such a lane; the load sums would add +0 to sums that
+      // are never -0 (they start at +0, and x + y is -0 only for two negative zeros)
+      for (std::size_t l = 0; l < kN; ++l) {
+        if ((was >> l) & 1u) {
+          std::memset(hb + S * std::ptrdiff_t(ci[l]), 0, std::size_t(S) * sizeof(double));
+          act[ci[l]] = 0;
+        }
+        std::memset(wall_f + 3 * (q + l), 0, 3 * sizeof(double));
+        wall_touch[q + l] = 0;
+      }
+      continue;
+    }
     V3 f = zero3(), arm = zero3(), mi = zero3();
     if (touch != 0) {
       const V3 w = load_idx3(p.w, ci);
