@@ -59,10 +59,17 @@ inline void Engine<Law>::step_impl(System& s, Real dt) {
   moved_ = xb ? moved : -1;
   s.walls.top_z += s.walls.top_vz * dt;
   times_.integrate += omp_get_wtime() - t0;
-  // without bonds (which add theirs after the moments) each thread adds its particles' rolling
-  // moments in the second kick's region, a cache-sized block at a time before that block's
-  // kick: one region and one pass over the torques less a step, the same additions in order
+  // Without bonds (which add theirs after the moments) each thread adds its particles' rolling
+  // moments in the second kick's region: one region and one pass over the torques less a step,
+  // the same additions in order. In lanes the kick adds them itself and kicks the spin from the
+  // new torques in registers (moments as they are, or capped per particle); otherwise a
+  // cache-sized block at a time goes through moments_range before that block's kick.
   const bool late_moments = Law::kMoments && !bonds_;
+  bool capped = false, lanes_moments = false;
+  if constexpr (Law::kMoments) {
+    capped = Law::moments_capped(pp_);
+    lanes_moments = lanes && kRot && (!capped || Law::Rolling::kParticleCap);
+  }
   forces(s, dt, !late_moments);
   pa = arrays(p);  // a list build re-sorts the particles into new arrays
   t0 = omp_get_wtime();
@@ -71,7 +78,10 @@ inline void Engine<Law>::step_impl(System& s, Real dt) {
     const auto [i0, i1] = thread_particles(n, nt, t);
     int mine = 0;
     if constexpr (Law::kMoments) {
-      if (late_moments) {
+      if (late_moments && lanes_moments) {  // added in the kick's lanes, kicked from registers
+        mine = int(simd::kick_second(pa, i0, i1, h, dt, alpha, kDamp, kRot,
+                                     reinterpret_cast<const double*>(roll_.data()), capped));
+      } else if (late_moments) {
         for (std::size_t b0 = i0; b0 < i1; b0 += kMomentBlock) {
           const std::size_t b1 = std::min(i1, b0 + kMomentBlock);
           moments_range(s, dt, b0, b1);

@@ -199,8 +199,10 @@ std::size_t paper_die(const Index* cand, std::size_t q0, std::size_t q1, double 
 bool kick_first(const ParticleArrays& p, std::size_t i0, std::size_t i1, double h, double dt,
                 double alpha, bool damp, bool rot, const double* x_build = nullptr, double lim2 = 0);
 /// The second half kick; true when a particle moves more than 0.2 of its radius in a step.
+/// With moments (and rot): first t += those rolling moments (3 doubles a particle), capped at
+/// I |w| / dt where capped (add_capped_moments), then the kick from the new t in registers.
 bool kick_second(const ParticleArrays& p, std::size_t i0, std::size_t i1, double h, double dt,
-                 double alpha, bool damp, bool rot);
+                 double alpha, bool damp, bool rot, const double* moments = nullptr, bool capped = false);
 
 /// t += the rolling moment m capped per particle at I |w| / dt (antiparallel to w), for the
 /// particles [i0, i1): RollingConstantTorque::limit in lanes.

@@ -240,19 +240,50 @@ bool first_range(const ParticleArrays& p, std::size_t i0, std::size_t i1, double
                  : first_range<kDamp, kRot, false>(p, i0, i1, h, dt, alpha, nullptr, 0);
 }
 
-template <bool kDamp, bool kRot>
-bool second_range(const ParticleArrays& p, std::size_t i0, std::size_t i1, double h, double dt, double alpha) {
+/// kMom: the rolling moments m added to the torques first (1: as they are, 2: capped at
+/// I |w| / dt as AddCappedMoments does), the new torque stored and kicked from registers.
+template <bool kDamp, bool kRot, int kMom = 0>
+bool second_range(const ParticleArrays& p, std::size_t i0, std::size_t i1, double h, double dt, double alpha,
+                  const double* m = nullptr) {
   const V al = splat(alpha), hs = splat(h), dts = splat(dt);
   M ok = hn::FirstN(D(), kN);
   std::size_t i = i0;
   for (; i + kN <= i1; i += kN) {
     const V3 v = kick_rows<kDamp>(p.v + 3 * i, p.f + 3 * i, hs * hn::LoadU(D(), p.inv_m + i), al);
-    if constexpr (kRot) kick_rows<kDamp>(p.w + 3 * i, p.t + 3 * i, hs * hn::LoadU(D(), p.inv_I + i), al);
+    if constexpr (kRot && kMom != 0) {
+      const V3 w = load_rows(p.w + 3 * i), mm = load_rows(m + 3 * i);
+      const V inv_I = hn::LoadU(D(), p.inv_I + i);
+      V3 t = load_rows(p.t + 3 * i);
+      if constexpr (kMom == 2) {  // a kept moment is multiplied by exactly 1
+        const V cap = sqrt(squared_norm(w)) / (inv_I * dts);
+        const V n = sqrt(squared_norm(mm));
+        t = t + mm * select(hn::Gt(n, cap), cap / n, splat(1.0));
+      } else {
+        t = t + mm;
+      }
+      store_rows(t, p.t + 3 * i);
+      const V c = hs * inv_I;
+      store_rows(V3{w.x + c * damped<kDamp>(t.x, w.x, al), w.y + c * damped<kDamp>(t.y, w.y, al),
+                    w.z + c * damped<kDamp>(t.z, w.z, al)},
+                 p.w + 3 * i);
+    } else if constexpr (kRot) {
+      kick_rows<kDamp>(p.w + 3 * i, p.t + 3 * i, hs * hn::LoadU(D(), p.inv_I + i), al);
+    }
     const V r = hn::LoadU(D(), p.r + i);
     ok = hn::And(ok, hn::Lt(squared_norm(v) * dts * dts, splat(0.04) * r * r));
   }
   bool bad = !hn::AllTrue(D(), ok);
-  for (; i < i1; ++i) bad |= second_one<kDamp, kRot>(p, i, h, dt, alpha);
+  for (; i < i1; ++i) {
+    if constexpr (kMom != 0) {
+      Vec3& t = reinterpret_cast<Vec3*>(p.t)[i];
+      const Vec3& mi = reinterpret_cast<const Vec3*>(m)[i];
+      if constexpr (kMom == 2)
+        t += RollingConstantTorque::limit(mi, reinterpret_cast<const Vec3*>(p.w)[i], p.inv_I[i], dt);
+      else
+        t += mi;
+    }
+    bad |= second_one<kDamp, kRot>(p, i, h, dt, alpha);
+  }
   return bad;
 }
 
@@ -266,7 +297,14 @@ bool KickFirst(const ParticleArrays& p, std::size_t i0, std::size_t i1, double h
 }
 
 bool KickSecond(const ParticleArrays& p, std::size_t i0, std::size_t i1, double h, double dt, double alpha,
-                bool damp, bool rot) {
+                bool damp, bool rot, const double* m, bool capped) {
+  if (m != nullptr && rot) {
+    if (capped)
+      return damp ? second_range<true, true, 2>(p, i0, i1, h, dt, alpha, m)
+                  : second_range<false, true, 2>(p, i0, i1, h, dt, alpha, m);
+    return damp ? second_range<true, true, 1>(p, i0, i1, h, dt, alpha, m)
+                : second_range<false, true, 1>(p, i0, i1, h, dt, alpha, m);
+  }
   if (damp)
     return rot ? second_range<true, true>(p, i0, i1, h, dt, alpha) : second_range<true, false>(p, i0, i1, h, dt, alpha);
   return rot ? second_range<false, true>(p, i0, i1, h, dt, alpha) : second_range<false, false>(p, i0, i1, h, dt, alpha);
@@ -434,8 +472,8 @@ bool kick_first(const ParticleArrays& p, std::size_t i0, std::size_t i1, double 
   return HWY_DYNAMIC_DISPATCH(KickFirst)(p, i0, i1, h, dt, alpha, damp, rot, x_build, lim2);
 }
 bool kick_second(const ParticleArrays& p, std::size_t i0, std::size_t i1, double h, double dt, double alpha,
-                 bool damp, bool rot) {
-  return HWY_DYNAMIC_DISPATCH(KickSecond)(p, i0, i1, h, dt, alpha, damp, rot);
+                 bool damp, bool rot, const double* moments, bool capped) {
+  return HWY_DYNAMIC_DISPATCH(KickSecond)(p, i0, i1, h, dt, alpha, damp, rot, moments, capped);
 }
 void add_capped_moments(const double* m, const double* w, const double* inv_I, double* t, std::size_t i0,
                         std::size_t i1, double dt) {

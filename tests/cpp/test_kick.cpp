@@ -203,4 +203,47 @@ TEST(Kick, CappedRollingMomentsInLanesSameBitsAsScalar) {
   });
 }
 
+// The second kick that adds the rolling moments itself (as they are, or capped per particle)
+// against the moments added one by one and then the one-by-one kick: the same torques, spins
+// and velocities, bit for bit, damped and undamped, on ranges that start and end off a batch.
+TEST(Kick, SecondKickWithTheMomentsSameBitsAsMomentsThenKick) {
+  using Rolling = dem::RollingConstantTorque;
+  const Real dt = 1.0349e-8, h = 0.5 * dt, alpha = 0.7;
+  for (bool capped : {false, true}) {
+    for (bool damp : {false, true}) {
+      std::mt19937_64 rng(23);
+      std::uniform_real_distribution<Real> u(-1, 1);
+      const std::size_t n = 8 * 30 + 5;
+      Particles start = make(rng, n);
+      std::vector<dem::Vec3> roll(n);
+      int cut = 0;
+      for (std::size_t i = 0; i < n; ++i) {
+        if (i % 7 == 0) start.w[i].setZero();  // at rest: cap 0
+        const Real cap = std::sqrt(start.w[i].squaredNorm()) / (start.inv_I[i] * dt);
+        const dem::Vec3 dir(u(rng), u(rng), u(rng));
+        roll[i] = i % 7 == 0 ? dir * 1e-12 : dir.normalized() * (cap * std::pow(10.0, 2 * u(rng)));
+        cut += roll[i].norm() > cap;
+      }
+      ASSERT_GT(cut, 40);
+      Particles scalar = start;
+      for (std::size_t i = 0; i < n; ++i)
+        scalar.t[i] += capped ? Rolling::limit(roll[i], scalar.w[i], scalar.inv_I[i], dt) : roll[i];
+      damp ? dem::kick::second<true, true>(scalar, 0, n, h, dt, alpha)
+           : dem::kick::second<false, true>(scalar, 0, n, h, dt, alpha);
+      for_each_lane_target([&] {
+        Particles lanes = start;
+        const double* m = reinterpret_cast<const double*>(roll.data());
+        for (std::size_t b : {std::size_t(0), std::size_t(13), std::size_t(171)}) {
+          const std::size_t e = b == 0 ? 13 : (b == 13 ? 171 : n);
+          EXPECT_FALSE(dem::simd::kick_second(arrays(lanes), b, e, h, dt, alpha, damp, true, m, capped));
+        }
+        EXPECT_TRUE(same_bits(lanes, scalar)) << "capped " << capped << ", damped " << damp;
+        EXPECT_EQ(std::memcmp(lanes.t.data(), scalar.t.data(), n * sizeof(dem::Vec3)), 0)
+            << "the torques, capped " << capped << ", damped " << damp;
+        EXPECT_NE(std::memcmp(lanes.t.data(), start.t.data(), n * sizeof(dem::Vec3)), 0) << "the moments were added";
+      });
+    }
+  }
+}
+
 }  // namespace
