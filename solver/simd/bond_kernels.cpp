@@ -38,8 +38,8 @@ HWY_INLINE void store3(const V3& v, double* const c[3], std::size_t k) {
 HWY_INLINE V3 spin(V c, V sn, const V3& nm, const V3& v) { return c * v + sn * cross(nm, v); }
 
 /// The first part of a batch's update, the geometry: the end-of-step axis n and length, the
-/// mid-step axis nm, the half turn and the relative velocities. Stored to the block's scratch
-/// slot s (kGeo rows of kN); false where a half turn needs std::cos and std::sin.
+/// mid-step axis nm, the half turn and the relative velocities, stored to g (kGeo rows of kN
+/// lanes); false where a half turn needs std::cos and std::sin.
 constexpr std::size_t kGeo = 14;
 HWY_INLINE bool geometry(const BondArrays& b, const double* xp, const double* vp, const double* wp,
                          std::size_t k, M live, V dts, V half_dt, double* HWY_RESTRICT g) {
