@@ -175,18 +175,6 @@ HWY_INLINE V damped(V f, V v, V alpha) {
   }
 }
 
-/// v += c F (damped) for kN particles (3 doubles each), in place; returns the new v (no reload
-/// through the rows' shuffles).
-template <bool kDamp>
-HWY_INLINE V3 kick_rows(double* v, const double* f, V c, V alpha) {
-  V3 vv = load_rows(v);
-  const V3 ff = load_rows(f);
-  vv = {vv.x + c * damped<kDamp>(ff.x, vv.x, alpha), vv.y + c * damped<kDamp>(ff.y, vv.y, alpha),
-        vv.z + c * damped<kDamp>(ff.z, vv.z, alpha)};
-  store_rows(vv, v);
-  return vv;
-}
-
 /// The scalar kicks on raw arrays: kick.hpp's first_one / second_one.
 template <bool kDamp, bool kRot>
 HWY_INLINE void first_one(const ParticleArrays& p, std::size_t i, double h, double dt, double alpha) {
@@ -209,22 +197,65 @@ HWY_INLINE bool second_one(const ParticleArrays& p, std::size_t i, double h, dou
   return !(v->squaredNorm() * dt * dt < 0.04 * p.r[i] * p.r[i]);  // also catches NaN
 }
 
+// The kicks take a batch's Vec3 in the components' memory order: kN particles' v (or x, w, F,
+// T) as three registers of consecutive doubles (x0 y0 z0 x1 ...), register k lane l holding
+// particle (k kN + l) / 3's component, and a particle's own factor (h / m, h / I) spread to its
+// three. A kick is then kick.hpp's operations per component with no shuffle at all (the rows'
+// shuffles took most of a kick, and the kicks 40 % of a step of the paper's falling bed). Only the tests that
+// need a particle's sum of squares (the list's displacement, the instability check) take the
+// rows, and only for a batch where a sufficient componentwise bound fails.
+
+/// Particle (k kN + l) / 3's lane of s in lane l: s spread over register k of the batch.
+HWY_INLINE V spread(V s, std::size_t k) {
+  HWY_ALIGN std::int64_t idx[kN];
+  for (std::size_t l = 0; l < kN; ++l) idx[l] = std::int64_t((k * kN + l) / 3);
+  return hn::TableLookupLanes(s, hn::SetTableIndices(D(), idx));
+}
+
+/// v += c F (damped) for kN particles (3 doubles each) in place, c one per particle; out: the
+/// new v, flat.
+template <bool kDamp>
+HWY_INLINE void kick_flat(double* v, const double* f, V c, V alpha, V out[3]) {
+  for (std::size_t k = 0; k < 3; ++k) {
+    const V vk = hn::LoadU(D(), v + k * kN);
+    out[k] = vk + spread(c, k) * damped<kDamp>(hn::LoadU(D(), f + k * kN), vk, alpha);
+    hn::StoreU(out[k], D(), v + k * kN);
+  }
+}
+
 /// kMoved: also whether a new position is more than sqrt(lim2) from x_build's (the list's test,
-/// (x - x_build).squaredNorm() > lim2, with the same operations).
+/// (x - x_build).squaredNorm() > lim2, with the same operations). A batch whose every squared
+/// component is at most lim2 (1 - 1e-12) / 3 has no particle past the limit (three such terms
+/// and two roundings stay below lim2), so only a batch that fails that bound takes the test.
 template <bool kDamp, bool kRot, bool kMoved>
 bool first_range(const ParticleArrays& p, std::size_t i0, std::size_t i1, double h, double dt, double alpha,
                  const double* x_build, double lim2) {
   const V al = splat(alpha), hs = splat(h), dts = splat(dt), lim = splat(lim2);
-  M moved = hn::FirstN(D(), 0);
+  const V third = splat(lim2 * ((1 - 1e-12) / 3));
+  bool any = false;
   std::size_t i = i0;
   for (; i + kN <= i1; i += kN) {
-    const V3 v = kick_rows<kDamp>(p.v + 3 * i, p.f + 3 * i, hs * hn::LoadU(D(), p.inv_m + i), al);
-    const V3 xn = load_rows(p.x + 3 * i) + dts * v;
-    store_rows(xn, p.x + 3 * i);
-    if constexpr (kMoved) moved = hn::Or(moved, hn::Gt(squared_norm(xn - load_rows(x_build + 3 * i)), lim));
-    if constexpr (kRot) kick_rows<kDamp>(p.w + 3 * i, p.t + 3 * i, hs * hn::LoadU(D(), p.inv_I + i), al);
+    V v[3];
+    kick_flat<kDamp>(p.v + 3 * i, p.f + 3 * i, hs * hn::LoadU(D(), p.inv_m + i), al, v);
+    M near = hn::FirstN(D(), 0);
+    for (std::size_t k = 0; k < 3; ++k) {
+      double* x = p.x + 3 * i + k * kN;
+      const V xn = hn::LoadU(D(), x) + dts * v[k];
+      hn::StoreU(xn, D(), x);
+      if constexpr (kMoved) {
+        const V d = xn - hn::LoadU(D(), x_build + 3 * i + k * kN);
+        near = hn::Or(near, hn::Gt(d * d, third));
+      }
+    }
+    if constexpr (kMoved) {
+      if (HWY_UNLIKELY(!any && !hn::AllFalse(D(), near)))
+        any = !hn::AllFalse(D(), hn::Gt(squared_norm(load_rows(p.x + 3 * i) - load_rows(x_build + 3 * i)), lim));
+    }
+    if constexpr (kRot) {
+      V w[3];
+      kick_flat<kDamp>(p.w + 3 * i, p.t + 3 * i, hs * hn::LoadU(D(), p.inv_I + i), al, w);
+    }
   }
-  bool any = kMoved && !hn::AllFalse(D(), moved);
   for (; i < i1; ++i) {
     first_one<kDamp, kRot>(p, i, h, dt, alpha);
     if constexpr (kMoved)
@@ -242,35 +273,51 @@ bool first_range(const ParticleArrays& p, std::size_t i0, std::size_t i1, double
 
 /// kMom: the rolling moments m added to the torques first (1: as they are, 2: capped at
 /// I |w| / dt as AddCappedMoments does), the new torque stored and kicked from registers.
+/// The instability check (|v| dt < 0.2 r, false also for NaN) takes the rows only for a batch
+/// where some component fails v_k^2 dt^2 <= (0.04 r^2) (1 - 1e-10) / 3, which bounds the sum of
+/// three such terms and its roundings below 0.04 r^2.
 template <bool kDamp, bool kRot, int kMom = 0>
 bool second_range(const ParticleArrays& p, std::size_t i0, std::size_t i1, double h, double dt, double alpha,
                   const double* m = nullptr) {
-  const V al = splat(alpha), hs = splat(h), dts = splat(dt);
+  const V al = splat(alpha), hs = splat(h), dts = splat(dt), dt2 = splat(dt * dt);
+  const V margin = splat((1 - 1e-10) / 3);
   M ok = hn::FirstN(D(), kN);
   std::size_t i = i0;
   for (; i + kN <= i1; i += kN) {
-    const V3 v = kick_rows<kDamp>(p.v + 3 * i, p.f + 3 * i, hs * hn::LoadU(D(), p.inv_m + i), al);
-    if constexpr (kRot && kMom != 0) {
+    V v[3];
+    kick_flat<kDamp>(p.v + 3 * i, p.f + 3 * i, hs * hn::LoadU(D(), p.inv_m + i), al, v);
+    if constexpr (kRot && kMom == 2) {  // a kept moment is multiplied by exactly 1
       const V3 w = load_rows(p.w + 3 * i), mm = load_rows(m + 3 * i);
       const V inv_I = hn::LoadU(D(), p.inv_I + i);
       V3 t = load_rows(p.t + 3 * i);
-      if constexpr (kMom == 2) {  // a kept moment is multiplied by exactly 1
-        const V cap = sqrt(squared_norm(w)) / (inv_I * dts);
-        const V n = sqrt(squared_norm(mm));
-        t = t + mm * select(hn::Gt(n, cap), cap / n, splat(1.0));
-      } else {
-        t = t + mm;
-      }
+      const V cap = sqrt(squared_norm(w)) / (inv_I * dts);
+      const V n = sqrt(squared_norm(mm));
+      t = t + mm * select(hn::Gt(n, cap), cap / n, splat(1.0));
       store_rows(t, p.t + 3 * i);
       const V c = hs * inv_I;
       store_rows(V3{w.x + c * damped<kDamp>(t.x, w.x, al), w.y + c * damped<kDamp>(t.y, w.y, al),
                     w.z + c * damped<kDamp>(t.z, w.z, al)},
                  p.w + 3 * i);
+    } else if constexpr (kRot && kMom == 1) {
+      const V c = hs * hn::LoadU(D(), p.inv_I + i);
+      for (std::size_t k = 0; k < 3; ++k) {
+        const std::size_t at = 3 * i + k * kN;
+        const V t = hn::LoadU(D(), p.t + at) + hn::LoadU(D(), m + at);
+        hn::StoreU(t, D(), p.t + at);
+        const V w = hn::LoadU(D(), p.w + at);
+        hn::StoreU(w + spread(c, k) * damped<kDamp>(t, w, al), D(), p.w + at);
+      }
     } else if constexpr (kRot) {
-      kick_rows<kDamp>(p.w + 3 * i, p.t + 3 * i, hs * hn::LoadU(D(), p.inv_I + i), al);
+      V w[3];
+      kick_flat<kDamp>(p.w + 3 * i, p.t + 3 * i, hs * hn::LoadU(D(), p.inv_I + i), al, w);
     }
     const V r = hn::LoadU(D(), p.r + i);
-    ok = hn::And(ok, hn::Lt(squared_norm(v) * dts * dts, splat(0.04) * r * r));
+    const V r2 = splat(0.04) * r * r;
+    const V bound = r2 * margin;
+    M fine = hn::FirstN(D(), kN);
+    for (std::size_t k = 0; k < 3; ++k) fine = hn::And(fine, hn::Le(v[k] * v[k] * dt2, spread(bound, k)));
+    if (HWY_UNLIKELY(!hn::AllTrue(D(), fine)))
+      ok = hn::And(ok, hn::Lt(squared_norm(load_rows(p.v + 3 * i)) * dts * dts, r2));
   }
   bool bad = !hn::AllTrue(D(), ok);
   for (; i < i1; ++i) {

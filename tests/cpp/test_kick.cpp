@@ -111,6 +111,19 @@ TEST(Kick, EveryLaneRaisesTheInstabilityFlag) {
     Particles p = make(rng, 8);
     p.v[5] = dem::Vec3(0.19 * p.r[5] / dt, 0, 0);
     EXPECT_FALSE(dem::simd::kick_second(arrays(p), 0, 8, h, dt, 0.0, false, true));
+    // along the diagonal, where every component is near a third of the limit's square (the
+    // kernel's componentwise bound): raised just past the limit, not just inside it
+    for (int lane = 0; lane < 8; ++lane)
+      for (const Real f : {1.001, 0.999}) {
+        std::mt19937_64 rd(5);
+        Particles q = make(rd, 8);
+        const Real c = f * 0.2 * q.r[lane] / dt / std::sqrt(3.0);
+        q.v[lane] = dem::Vec3(c, -c, c);
+        Particles ref = q;
+        const bool want = dem::kick::second<false, true>(ref, 0, 8, h, dt, 0.0);
+        EXPECT_EQ(want, f > 1) << "lane " << lane;
+        EXPECT_EQ(dem::simd::kick_second(arrays(q), 0, 8, h, dt, 0.0, false, true), want) << "lane " << lane;
+      }
   });
 }
 
@@ -130,7 +143,7 @@ TEST(Kick, DriftMakesTheListsDisplacementTest) {
     };
     int raised = 0;
     for (std::size_t i = 0; i < n; ++i)
-      for (int kind = 0; kind < 3; ++kind) {
+      for (int kind = 0; kind < 5; ++kind) {
         Particles q = start;
         // the build positions: where the drift will take each particle, minus a small offset
         Particles probe = start;
@@ -140,6 +153,10 @@ TEST(Kick, DriftMakesTheListsDisplacementTest) {
         if (kind == 0) xb[i].x() -= 1.01 * d;  // past the limit
         if (kind == 1) xb[i].y() -= d;         // on it, as rounding gives it
         if (kind == 2) xb[i].z() -= 0.99 * d;  // inside
+        // along a diagonal, each component near a third of lim2 (the kernel's componentwise
+        // bound): past the limit, and inside it
+        if (kind == 3) xb[i] -= dem::Vec3(1.001, -1.001, 1.001) * (d / std::sqrt(3.0));
+        if (kind == 4) xb[i] -= dem::Vec3(-0.999, 0.999, 0.999) * (d / std::sqrt(3.0));
         const bool want = list_test(probe, xb);
         const bool got = dem::simd::kick_first(arrays(q), 0, n, h, dt, 0.7, true, true,
                                                reinterpret_cast<const double*>(xb.data()), lim2);
@@ -147,7 +164,7 @@ TEST(Kick, DriftMakesTheListsDisplacementTest) {
         EXPECT_EQ(std::memcmp(q.x.data(), probe.x.data(), n * sizeof(dem::Vec3)), 0);
         raised += got;
       }
-    EXPECT_GE(raised, int(n));  // every particle raised it when past the limit
+    EXPECT_GE(raised, 2 * int(n));  // every particle raised it when past the limit
     Particles q = start;
     EXPECT_FALSE(dem::simd::kick_first(arrays(q), 0, n, h, dt, 0.7, true, true));  // no build positions
   });
