@@ -113,7 +113,8 @@ HWY_INLINE void store_rows(const V3& v, double* base) { hn::StoreInterleaved3(v.
 #if HWY_TARGET == HWY_AVX3
 
 /// base[id[l]] per lane.
-HWY_INLINE V load_idx(const double* base, const Index* id, std::ptrdiff_t stride = 1) {
+template <class I>
+HWY_INLINE V load_idx(const double* base, const I* id, std::ptrdiff_t stride = 1) {
   const __m128d a0 = _mm_loadh_pd(_mm_load_sd(base + stride * id[0]), base + stride * id[1]);
   const __m128d a1 = _mm_loadh_pd(_mm_load_sd(base + stride * id[2]), base + stride * id[3]);
   const __m128d a2 = _mm_loadh_pd(_mm_load_sd(base + stride * id[4]), base + stride * id[5]);
@@ -124,7 +125,8 @@ HWY_INLINE V load_idx(const double* base, const Index* id, std::ptrdiff_t stride
 }
 /// The Vec3 base[id[l]] per lane (3 doubles each): eight masked 256-bit loads (the fourth
 /// double is masked off, so the last element of an array is read safely), an 8x4 transpose.
-HWY_INLINE V3 load_idx3(const double* b, const Index* id, std::ptrdiff_t stride = 3) {
+template <class I>
+HWY_INLINE V3 load_idx3(const double* b, const I* id, std::ptrdiff_t stride = 3) {
   auto row = [&](int l) { return _mm256_maskz_loadu_pd(0x7, b + stride * std::ptrdiff_t(id[l])); };
   // t0 = rows 0|2, t1 = 1|3, t2 = 4|6, t3 = 5|7
   const __m512d t0 = _mm512_insertf64x4(_mm512_castpd256_pd512(row(0)), row(2), 1);
@@ -139,7 +141,8 @@ HWY_INLINE V3 load_idx3(const double* b, const Index* id, std::ptrdiff_t stride 
 }
 /// Lane l of v to base[id[l]] for the lanes in mask, in lane order (a repeated index keeps
 /// the last lane's value): the transpose back, per lane in the mask two plain stores (x y, z).
-HWY_INLINE void store_idx3(const V3& v, double* b, const Index* id, unsigned mask = 0xFFu,
+template <class I>
+HWY_INLINE void store_idx3(const V3& v, double* b, const I* id, unsigned mask = 0xFFu,
                             std::ptrdiff_t stride = 3) {
   const __m512i pairs = _mm512_setr_epi64(0, 1, 4, 5, 2, 3, 6, 7);
   // u0 = x0 x1 z0 z1 x2 x3 z2 z3 (u2 for lanes 4..7), u1 = y0 y1 y0 y1 y2 y3 y2 y3 (u3)
@@ -168,13 +171,15 @@ HWY_INLINE void store_idx3(const V3& v, double* b, const Index* id, unsigned mas
 
 #elif HWY_TARGET == HWY_AVX2
 
-HWY_INLINE V load_idx(const double* base, const Index* id, std::ptrdiff_t stride = 1) {
+template <class I>
+HWY_INLINE V load_idx(const double* base, const I* id, std::ptrdiff_t stride = 1) {
   const __m128d a0 = _mm_loadh_pd(_mm_load_sd(base + stride * id[0]), base + stride * id[1]);
   const __m128d a1 = _mm_loadh_pd(_mm_load_sd(base + stride * id[2]), base + stride * id[3]);
   return V{_mm256_insertf128_pd(_mm256_castpd128_pd256(a0), a1, 1)};
 }
 /// Four masked 256-bit loads (the fourth double masked off) and a 4x4 transpose.
-HWY_INLINE V3 load_idx3(const double* b, const Index* id, std::ptrdiff_t stride = 3) {
+template <class I>
+HWY_INLINE V3 load_idx3(const double* b, const I* id, std::ptrdiff_t stride = 3) {
   const __m256i m3 = _mm256_setr_epi64x(-1, -1, -1, 0);
   auto row = [&](int l) { return _mm256_maskload_pd(b + stride * std::ptrdiff_t(id[l]), m3); };
   const __m256d r0 = row(0), r1 = row(1), r2 = row(2), r3 = row(3);
@@ -183,7 +188,8 @@ HWY_INLINE V3 load_idx3(const double* b, const Index* id, std::ptrdiff_t stride 
   return {V{_mm256_permute2f128_pd(t0, t2, 0x20)}, V{_mm256_permute2f128_pd(t1, t3, 0x20)},
           V{_mm256_permute2f128_pd(t0, t2, 0x31)}};
 }
-HWY_INLINE void store_idx3(const V3& v, double* b, const Index* id, unsigned mask = 0xFFu,
+template <class I>
+HWY_INLINE void store_idx3(const V3& v, double* b, const I* id, unsigned mask = 0xFFu,
                             std::ptrdiff_t stride = 3) {
   const __m256d xz0 = _mm256_permute2f128_pd(v.x.raw, v.z.raw, 0x20);  // x0 x1 z0 z1
   const __m256d xz1 = _mm256_permute2f128_pd(v.x.raw, v.z.raw, 0x31);  // x2 x3 z2 z3
@@ -209,20 +215,23 @@ HWY_INLINE void store_idx3(const V3& v, double* b, const Index* id, unsigned mas
 #else
 
 /// base[id[l]] per lane.
-HWY_INLINE V load_idx(const double* base, const Index* id, std::ptrdiff_t stride = 1) {
+template <class I>
+HWY_INLINE V load_idx(const double* base, const I* id, std::ptrdiff_t stride = 1) {
   HWY_ALIGN double a[kN];
   for (std::size_t l = 0; l < kN; ++l) a[l] = base[stride * std::ptrdiff_t(id[l])];
   return hn::Load(D(), a);
 }
 /// The Vec3 base[id[l]] per lane (3 doubles each).
-HWY_INLINE V3 load_idx3(const double* base, const Index* id, std::ptrdiff_t stride = 3) {
+template <class I>
+HWY_INLINE V3 load_idx3(const double* base, const I* id, std::ptrdiff_t stride = 3) {
   HWY_ALIGN double a[3 * kN];
   for (std::size_t l = 0; l < kN; ++l) std::memcpy(a + 3 * l, base + stride * std::ptrdiff_t(id[l]), 3 * sizeof(double));
   return load_rows(a);
 }
 /// Lane l of v to base[id[l]] for the lanes in mask, in lane order (a repeated index keeps
 /// the last lane's value).
-HWY_INLINE void store_idx3(const V3& v, double* base, const Index* id, unsigned mask = 0xFFu,
+template <class I>
+HWY_INLINE void store_idx3(const V3& v, double* base, const I* id, unsigned mask = 0xFFu,
                             std::ptrdiff_t stride = 3) {
   HWY_ALIGN double a[3 * kN];
   store_rows(v, a);

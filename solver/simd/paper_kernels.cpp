@@ -23,7 +23,8 @@ HWY_BEFORE_NAMESPACE();
 namespace dem::simd::HWY_NAMESPACE {
 
 /// One double per lane to base[stride id[l]] for the lanes in mask.
-HWY_INLINE void store_idx(V v, double* base, const Index* id, std::ptrdiff_t stride, unsigned mask = 0xFFu) {
+template <class I>
+HWY_INLINE void store_idx(V v, double* base, const I* id, std::ptrdiff_t stride, unsigned mask = 0xFFu) {
   HWY_ALIGN double a[kN];
   hn::Store(v, D(), a);
   for (std::size_t l = 0; l < kN; ++l)
@@ -150,13 +151,14 @@ HWY_INLINE void tangential(const PaperParams& pp, const V3& n, const V3& vt, con
 
 /// The history of the lanes in mask that loaded on their virgin curve: delta_max, F_max, R_p,
 /// delta_p.
-HWY_INLINE void store_thornton_ning(const ThorntonNing& tn, V delta, double* hb, const Index* id, const PaperLayout& L,
-                                    unsigned mask) {
+template <class I>
+HWY_INLINE void store_thornton_ning(const ThorntonNing& tn, V delta, double* hb, const I* id, const PaperLayout& L,
+                                    unsigned mask, std::ptrdiff_t stride) {
   if (mask == 0) return;
-  store_idx(delta, hb + L.delta_max, id, L.stride, mask);
-  store_idx(tn.fn, hb + L.f_max, id, L.stride, mask);
-  store_idx(tn.r_p, hb + L.r_p, id, L.stride, mask);
-  store_idx(tn.delta_p, hb + L.delta_p, id, L.stride, mask);
+  store_idx(delta, hb + L.delta_max, id, stride, mask);
+  store_idx(tn.fn, hb + L.f_max, id, stride, mask);
+  store_idx(tn.r_p, hb + L.r_p, id, stride, mask);
+  store_idx(tn.delta_p, hb + L.delta_p, id, stride, mask);
 }
 
 std::size_t PaperPairs(const Touching& t, std::size_t q0, std::size_t q1, const ParticleArrays& p,
@@ -171,6 +173,10 @@ std::size_t PaperPairs(const Touching& t, std::size_t q0, std::size_t q1, const 
   std::size_t q = q0;
   for (; q + kN <= q1; q += kN) {
     const Index* ks = t.k + q;
+    // each lane's offsets into the histories and the force slots, once a batch: the stores
+    // below may alias the index arrays (vector stores), the local offsets they cannot
+    HWY_ALIGN std::ptrdiff_t hk[kN], o3[kN];
+    for (std::size_t l = 0; l < kN; ++l) hk[l] = S * std::ptrdiff_t(ks[l]), o3[l] = 3 * std::ptrdiff_t(ks[l]);
     const Index* ia = t.i + q;
     const Index* ib = t.j + q;
     if (q + 3 * kN <= q1) {  // the histories two batches ahead (~2 cache lines a pair)
@@ -199,46 +205,46 @@ std::size_t PaperPairs(const Touching& t, std::size_t q0, std::size_t q1, const 
     if (hertz) {
       hertz_normal(delta, r_star, load_idx(st.m_star, ks), vn, pp.e_star, pp.beta, fn, a);
     } else {
-      const ThorntonNing tn = thornton_ning(delta, r_star, load_idx(hb + L.delta_max, ks, S),
-                                            load_idx(hb + L.r_p, ks, S), load_idx(hb + L.delta_p, ks, S), pp,
+      const ThorntonNing tn = thornton_ning(delta, r_star, load_idx(hb + L.delta_max, hk),
+                                            load_idx(hb + L.r_p, hk), load_idx(hb + L.delta_p, hk), pp,
                                             hn::FirstN(D(), kN));
       fn = tn.fn, a = tn.a;
-      store_thornton_ning(tn, delta, hb, ks, L, bits(tn.virgin));
+      store_thornton_ning(tn, delta, hb, hk, L, bits(tn.virgin), 1);
     }
 
     // TangentialMindlinPaper::eval, or TangentialMindlinIncremental::eval
     V3 ft, xi_new;
-    tangential(pp, n, vt, load_idx3(hb + L.xi, ks, S), fn, a, dt, ft, xi_new);
-    store_idx3(xi_new, hb + L.xi, ks, 0xFFu, S);
+    tangential(pp, n, vt, load_idx3(hb + L.xi, hk, 1), fn, a, dt, ft, xi_new);
+    store_idx3(xi_new, hb + L.xi, hk, 0xFFu, 1);
 
     // RollingConstantTorque::eval, spring form: k_r,i dt = kappa (2 E* a) mu_r^2 R_i^2 dt
     V3 mi = zero3(), mj = zero3();
     if (epsd) {  // RollingEpsd::eval: +M on i, -M on j
-      mi = epsd_moment(load_idx3(hb + L.mi, ks, S), n, wa, wb, r_star, a, fn, pp.e_star, pp.mu_r, pp.kappa, dt);
+      mi = epsd_moment(load_idx3(hb + L.mi, hk, 1), n, wa, wb, r_star, a, fn, pp.e_star, pp.mu_r, pp.kappa, dt);
       mj = neg(mi);
-      store_idx3(mi, hb + L.mi, ks, 0xFFu, S);
+      store_idx3(mi, hb + L.mi, hk, 0xFFu, 1);
     } else if (rolling) {
       const V mu_r = splat(pp.mu_r);
       const V k0 = splat(pp.kappa) * (splat(2.0) * e_star * a) * mu_r * mu_r * splat(dt);
-      mi = rolling_side(load_idx3(hb + L.mi, ks, S), wa, ri, k0, mu_r, fn);
-      mj = rolling_side(load_idx3(hb + L.mj, ks, S), wb, rj, k0, mu_r, fn);
-      store_idx3(mi, hb + L.mi, ks, 0xFFu, S);
-      store_idx3(mj, hb + L.mj, ks, 0xFFu, S);
+      mi = rolling_side(load_idx3(hb + L.mi, hk, 1), wa, ri, k0, mu_r, fn);
+      mj = rolling_side(load_idx3(hb + L.mj, hk, 1), wb, rj, k0, mu_r, fn);
+      store_idx3(mi, hb + L.mi, hk, 0xFFu, 1);
+      store_idx3(mj, hb + L.mj, hk, 0xFFu, 1);
     }
 
     // ContactLaw::eval without a bridge: F = -F_n n + F_t
     if (!pp.bridge) {
-      store_idx3(hn::Neg(fn) * n + ft, st.f, ks);
-      store_idx3(cross(n, ft), st.arm, ks);
+      store_idx3(hn::Neg(fn) * n + ft, st.f, o3, 0xFFu, 1);
+      store_idx3(cross(n, ft), st.arm, o3, 0xFFu, 1);
       if (rolling) {
-        store_idx3(mi, st.mi, ks);
-        store_idx3(mj, st.mj, ks);
+        store_idx3(mi, st.mi, o3, 0xFFu, 1);
+        store_idx3(mj, st.mj, o3, 0xFFu, 1);
       }
       for (std::size_t l = 0; l < kN; ++l) st.active[ks[l]] = 1;
       continue;
     }
     // CapillaryPendular::eval: a touching pair without a bridge forms one
-    const M form = hn::And(hn::Gt(delta, zero()), hn::Eq(load_idx(hb + L.volume, ks, S), zero()));
+    const M form = hn::And(hn::Gt(delta, zero()), hn::Eq(load_idx(hb + L.volume, hk), zero()));
     if (any(form)) {
       const unsigned fb = bits(form);
       for (std::size_t l = 0; l < kN; ++l) {
@@ -248,7 +254,7 @@ std::size_t PaperPairs(const Touching& t, std::size_t q0, std::size_t q1, const 
         h[L.s_rup] = CapillaryPendular::rupture_gap(bp, h[L.volume]);
       }
     }
-    const V vol = load_idx(hb + L.volume, ks, S), s_rup = load_idx(hb + L.s_rup, ks, S);
+    const V vol = load_idx(hb + L.volume, hk), s_rup = load_idx(hb + L.s_rup, hk);
     const M live = hn::Ne(vol, zero());
     const V gap = hn::Neg(delta);
     const M rupture = hn::And(live, hn::Ge(gap, s_rup));
@@ -258,17 +264,17 @@ std::size_t PaperPairs(const Touching& t, std::size_t q0, std::size_t q1, const 
     const V fc = select(hn::AndNot(rupture, live), fc_live, zero());
     const unsigned rb = bits(rupture);
     if (rb != 0) {
-      store_idx(zero(), hb + L.volume, ks, S, rb);
-      store_idx(zero(), hb + L.s_rup, ks, S, rb);
+      store_idx(zero(), hb + L.volume, hk, 1, rb);
+      store_idx(zero(), hb + L.s_rup, hk, 1, rb);
     }
 
     // ContactLaw::eval
     const V3 f = (hn::Neg(fn) * n + ft) + fc * n;
-    store_idx3(f, st.f, ks);
-    store_idx3(cross(n, ft), st.arm, ks);
+    store_idx3(f, st.f, o3, 0xFFu, 1);
+    store_idx3(cross(n, ft), st.arm, o3, 0xFFu, 1);
     if (rolling) {
-      store_idx3(mi, st.mi, ks);
-      store_idx3(mj, st.mj, ks);
+      store_idx3(mi, st.mi, o3, 0xFFu, 1);
+      store_idx3(mj, st.mj, o3, 0xFFu, 1);
     }
     for (std::size_t l = 0; l < kN; ++l) st.active[ks[l]] = 1;
   }
@@ -364,6 +370,8 @@ std::size_t PaperDie(const Index* cand, std::size_t q0, std::size_t q1, double r
   std::size_t q = q0;
   for (; q + kN <= q1; q += kN) {
     const Index* ci = cand + q;
+    HWY_ALIGN std::ptrdiff_t hk[kN];  // the lanes' history offsets, once a batch (as PaperPairs)
+    for (std::size_t l = 0; l < kN; ++l) hk[l] = S * std::ptrdiff_t(ci[l]);
     const V3 x = load_idx3(p.x, ci);
     const V r = load_idx(p.r, ci);
     // sphere_inner_cylinder, sphere_wall (wall at rest)
@@ -375,7 +383,7 @@ std::size_t PaperDie(const Index* cand, std::size_t q0, std::size_t q1, double r
     const M touch_m = hn::Not(hn::Le(delta, splat(0)));
     const unsigned touch = bits(touch_m);
     const bool bridge = pw.bridge;
-    const V vol0 = bridge ? load_idx(hb + L.volume, ci, S) : zero();
+    const V vol0 = bridge ? load_idx(hb + L.volume, hk) : zero();
     const unsigned bridged = bridge ? bits(hn::Gt(vol0, zero())) & ~touch : 0u;
     unsigned was = 0;
     for (std::size_t l = 0; l < kN; ++l) was |= unsigned(act[ci[l]] != 0) << l;
@@ -403,25 +411,25 @@ std::size_t PaperDie(const Index* cand, std::size_t q0, std::size_t q1, double r
       if (pw.normal == PaperNormal::kHertz) {
         hertz_normal(delta, r, splat(1.0) / load_idx(p.inv_m, ci), vn, pw.e_star, pw.beta, fn, a);
       } else {
-        const ThorntonNing tn = thornton_ning(delta, r, load_idx(hb + L.delta_max, ci, S),
-                                              load_idx(hb + L.r_p, ci, S), load_idx(hb + L.delta_p, ci, S), pw, touch_m);
+        const ThorntonNing tn = thornton_ning(delta, r, load_idx(hb + L.delta_max, hk),
+                                              load_idx(hb + L.r_p, hk), load_idx(hb + L.delta_p, hk), pw, touch_m);
         fn = tn.fn, a = tn.a;
-        store_thornton_ning(tn, delta, hb, ci, L, bits(tn.virgin) & touch);
+        store_thornton_ning(tn, delta, hb, hk, L, bits(tn.virgin) & touch, 1);
       }
       // TangentialMindlinPaper::eval, or TangentialMindlinIncremental::eval
       V3 ft, xi_new;
-      tangential(pw, n, vt, load_idx3(hb + L.xi, ci, S), fn, a, dt, ft, xi_new);
-      store_idx3(xi_new, hb + L.xi, ci, touch, S);
+      tangential(pw, n, vt, load_idx3(hb + L.xi, hk, 1), fn, a, dt, ft, xi_new);
+      store_idx3(xi_new, hb + L.xi, hk, touch, 1);
       // RollingConstantTorque::eval: the particle's side (the wall's, R = 0, carries nothing);
       // RollingEpsd::eval on R* = R with the wall at rest
       if (pw.rolling == PaperRolling::kEpsd) {
-        mi = epsd_moment(load_idx3(hb + L.mi, ci, S), n, w, zero3(), r, a, fn, pw.e_star, pw.mu_r, pw.kappa, dt);
-        store_idx3(mi, hb + L.mi, ci, touch, S);
+        mi = epsd_moment(load_idx3(hb + L.mi, hk, 1), n, w, zero3(), r, a, fn, pw.e_star, pw.mu_r, pw.kappa, dt);
+        store_idx3(mi, hb + L.mi, hk, touch, 1);
       } else if (rolling) {
         const V mu_r = splat(pw.mu_r);
         const V k0 = splat(pw.kappa) * (splat(2.0) * e_star * a) * mu_r * mu_r * splat(dt);
-        mi = rolling_side(load_idx3(hb + L.mi, ci, S), w, r, k0, mu_r, fn);
-        store_idx3(mi, hb + L.mi, ci, touch, S);
+        mi = rolling_side(load_idx3(hb + L.mi, hk, 1), w, r, k0, mu_r, fn);
+        store_idx3(mi, hb + L.mi, hk, touch, 1);
       }
       // CapillaryPendular::eval, the wall form: a touching particle without a bridge forms one
       const unsigned fb = bridge ? bits(hn::Eq(vol0, zero())) & touch : 0u;
@@ -439,7 +447,7 @@ std::size_t PaperDie(const Index* cand, std::size_t q0, std::size_t q1, double r
     const unsigned with_bridge = bridge ? touch | bridged : 0u;
     M rupture = hn::Not(hn::FirstN(D(), kN));
     if (with_bridge != 0) {
-      const V vol = load_idx(hb + L.volume, ci, S), s_rup = load_idx(hb + L.s_rup, ci, S);
+      const V vol = load_idx(hb + L.volume, hk), s_rup = load_idx(hb + L.s_rup, hk);
       const M live = hn::Ne(vol, zero());
       const V gap = hn::Neg(delta);
       rupture = hn::And(live, hn::Ge(gap, s_rup));
