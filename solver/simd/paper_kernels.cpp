@@ -103,32 +103,38 @@ struct ThorntonNing {
 HWY_INLINE ThorntonNing thornton_ning(V delta, V r_star, V dm, V rp_old, V dp_old, const PaperParams& pp, M take) {
   const V e_star = splat(pp.e_star);
   const M virgin = hn::Ge(delta, dm);
-  const V dy = splat(pp.c_y) * r_star;
-  const V a_v = sqrt(r_star * delta);
-  const M elastic = hn::Lt(delta, dy);
-  const V fn_el = splat(4.0 / 3.0) * e_star * a_v * delta;
-  V fn_v = fn_el, rp_v = zero(), dp_v = zero();
-  const M yields = hn::And(hn::AndNot(elastic, virgin), take);
-  if (any(yields)) {
-    const V fn_pl = splat(pp.k_fy) * r_star * r_star + splat(kPi) * splat(pp.p_y) * r_star * (delta - dy);
-    const V rp_pl = splat(4.0) * e_star * a_v * a_v * a_v / (splat(3.0) * fn_pl);
-    const V x = splat(3.0) * fn_pl / (splat(4.0) * e_star * sqrt(rp_pl));
-    const V x2 = x * x;
-    M odd;
-    V root = cbrt(x2, odd);
-    if (const unsigned ob = bits(hn::And(odd, yields))) {  // no yielding contact has one
-      HWY_ALIGN double r2[kN];
-      hn::Store(x2, D(), r2);
-      HWY_ALIGN double rr[kN];
-      hn::Store(root, D(), rr);
-      for (std::size_t l = 0; l < kN; ++l)
-        if ((ob >> l) & 1u) rr[l] = dem::cbrt(r2[l]);
-      root = hn::Load(D(), rr);
+  // each curve only where a lane is on it (a dense compaction loads nearly every contact on its
+  // virgin curve; an unloaded compact's contacts are on their unloading curves)
+  V fn_v = zero(), a_v = zero(), rp_v = zero(), dp_v = zero();
+  if (!hn::AllFalse(D(), virgin)) {
+    const V dy = splat(pp.c_y) * r_star;
+    a_v = sqrt(r_star * delta);
+    const M elastic = hn::Lt(delta, dy);
+    const V fn_el = splat(4.0 / 3.0) * e_star * a_v * delta;
+    fn_v = fn_el;
+    const M yields = hn::And(hn::AndNot(elastic, virgin), take);
+    if (any(yields)) {
+      const V fn_pl = splat(pp.k_fy) * r_star * r_star + splat(kPi) * splat(pp.p_y) * r_star * (delta - dy);
+      const V rp_pl = splat(4.0) * e_star * a_v * a_v * a_v / (splat(3.0) * fn_pl);
+      const V x = splat(3.0) * fn_pl / (splat(4.0) * e_star * sqrt(rp_pl));
+      const V x2 = x * x;
+      M odd;
+      V root = cbrt(x2, odd);
+      if (const unsigned ob = bits(hn::And(odd, yields))) {  // no yielding contact has one
+        HWY_ALIGN double r2[kN];
+        hn::Store(x2, D(), r2);
+        HWY_ALIGN double rr[kN];
+        hn::Store(root, D(), rr);
+        for (std::size_t l = 0; l < kN; ++l)
+          if ((ob >> l) & 1u) rr[l] = dem::cbrt(r2[l]);
+        root = hn::Load(D(), rr);
+      }
+      fn_v = select(elastic, fn_el, fn_pl);
+      rp_v = select(elastic, zero(), rp_pl);
+      dp_v = select(elastic, zero(), delta - root);
     }
-    fn_v = select(elastic, fn_el, fn_pl);
-    rp_v = select(elastic, zero(), rp_pl);
-    dp_v = select(elastic, zero(), delta - root);
   }
+  if (hn::AllTrue(D(), virgin)) return {fn_v, a_v, rp_v, dp_v, virgin};
   // elastic unloading / reloading on the (R_p, delta_p) curve; inside the dent no force
   const V rp_u = select(hn::Gt(rp_old, zero()), rp_old, r_star);
   const V e_u = delta - dp_old;
