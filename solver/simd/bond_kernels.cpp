@@ -157,13 +157,9 @@ HWY_INLINE void check_batch(const BondArrays& b, std::size_t k, M live, V sb, bo
   }
 }
 
-/// Bit l set where state[l] is BreakMode::Intact (0; the others are 1 and 2), l < kN: one load,
-/// a byte's "not zero" in its low bit, the low bits gathered by a multiplication.
+/// Bit l set where state[l] is BreakMode::Intact (0; the others are 1 and 2), l < kN.
 HWY_INLINE std::uint8_t intact_bits(const std::uint8_t* state) {
-  std::uint64_t w = 0;
-  std::memcpy(&w, state, kN);
-  const std::uint64_t nonzero = (w | (w >> 1)) & 0x0101010101010101ull;
-  return std::uint8_t(~((nonzero * 0x0102040810204080ull) >> 56) & ((1u << kN) - 1u));
+  return std::uint8_t(~nonzero_bits(state) & ((1u << kN) - 1u));
 }
 
 }  // namespace

@@ -36,9 +36,7 @@ std::size_t Sweep(std::size_t k0, std::size_t k1, const double* x, const PairArr
     const V rs = hn::LoadU(D(), list.rsum + k);
     const unsigned touch = bits(hn::Lt(squared_norm(d), rs * rs));
     n = put_touching(out, n, k, ia, ib, d, touch);
-    unsigned reset = 0;
-    for (std::size_t l = 0; l < kN; ++l) reset |= unsigned(st.active[k + l] != 0) << l;
-    reset &= ~touch;
+    unsigned reset = nonzero_bits(st.active + k) & ~touch;
     for (; reset != 0; reset &= reset - 1) {  // out of contact since the last step
       const std::size_t kk = k + std::size_t(__builtin_ctz(reset));
       std::memset(st.xi + 3 * kk, 0, 3 * sizeof(double));

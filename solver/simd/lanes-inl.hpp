@@ -241,6 +241,18 @@ HWY_INLINE void store_idx3(const V3& v, double* base, const I* id, unsigned mask
 
 #endif
 
+/// Bit l set where flags[l] is not zero, l < kN: one load of the kN bytes, each byte's "not
+/// zero" folded into its low bit, the low bits gathered into the top byte by a multiplication
+/// (the byte l's bit lands at bit 56 + l: no two products overlap, nothing carries).
+HWY_INLINE unsigned nonzero_bits(const std::uint8_t* flags) {
+  std::uint64_t w = 0;
+  std::memcpy(&w, flags, kN);
+  w |= w >> 4;
+  w |= w >> 2;
+  w |= w >> 1;
+  return unsigned(((w & 0x0101010101010101ull) * 0x0102040810204080ull) >> 56);
+}
+
 // ---- the first sweep's pieces -------------------------------------------------------------------
 
 /// The touching pairs of the batch k..k+kN-1 (bits of touch), with their particles and d, stored

@@ -44,9 +44,7 @@ std::size_t SweepBridged(std::size_t k0, std::size_t k1, const double* x, const 
     const V rs = hn::LoadU(D(), list.rsum + k);
     const unsigned touch = bits(hn::Lt(squared_norm(d), rs * rs));
     n = put_touching(out, n, k, ia, ib, d, touch);
-    unsigned act = 0;
-    for (std::size_t l = 0; l < kN; ++l) act |= unsigned(active[k + l] != 0) << l;
-    for (unsigned am = act & ~touch; am != 0; am &= am - 1) apart[na++] = Index(k + std::size_t(__builtin_ctz(am)));
+    for (unsigned am = nonzero_bits(active + k) & ~touch; am != 0; am &= am - 1) apart[na++] = Index(k + std::size_t(__builtin_ctz(am)));
   }
   for (; k < k1; ++k) {  // the scalar tail: the same test, the same bits
     if (touching_one(out, n, k, x, list)) {
