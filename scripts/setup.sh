@@ -13,6 +13,8 @@ packages=(
   hdf5-tools
   paraview python3-paraview
   slurmctld slurmd slurm-client munge
+  # The tests' other CPUs (tests/python/test_emulated_cpus.py): QEMU's user-mode emulator.
+  qemu-user
   # The paper (rule paper): pdflatex, latexmk, and the LaTeX packages paper/paper.tex uses
   # (geometry, amsmath, graphicx, booktabs, caption, hyperref, lmodern).
   texlive-latex-base texlive-latex-recommended latexmk lmodern
