@@ -14,7 +14,8 @@ if ! { cmake -S . -B build -DCMAKE_BUILD_TYPE=Release && cmake --build build -j2
 fi
 
 echo "== ctest"
-ctest --test-dir build --output-on-failure -j2 2>&1 | tee "$logs/ctest"
+# -LE emulated: the suite under emulated CPUs (tests/cpp/CMakeLists.txt) takes 15 min
+ctest --test-dir build --output-on-failure -j2 -LE emulated 2>&1 | tee "$logs/ctest"
 ctest_rc=${PIPESTATUS[0]}
 
 echo "== pytest"
