@@ -37,9 +37,17 @@ MODELS = {
 }
 
 
+def emulated_env():
+    """tool_env() without DEM_SIMD: the emulated CPU's own choice is what is tested (a suite run
+    with DEM_SIMD=avx2 or scalar still restricts the native runs)."""
+    env = tool_env()
+    env.pop("DEM_SIMD", None)
+    return env
+
+
 def emulated(model, *args, timeout=300):
     return subprocess.run([QEMU, "-cpu", model, *map(str, args)], capture_output=True, text=True,
-                          timeout=timeout, env=tool_env())
+                          timeout=timeout, env=emulated_env())
 
 
 @pytest.mark.parametrize("model", sorted(MODELS))
@@ -61,8 +69,8 @@ def test_a_target_the_emulated_cpu_lacks_is_refused_before_any_work(dem, tmp_pat
     assert not out.exists() and not list(tmp_path.glob("r.h5*")), "nothing written"
 
 
-def run(cmd, out):
-    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600, env=tool_env())
+def run(cmd, out, env):
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600, env=env)
     assert proc.returncode == 0, proc.stderr[-2000:]
     top, data, attrs = contents(out)
     attrs["/"].pop("simd_target")  # the one attribute that names the target that ran
@@ -75,10 +83,11 @@ def run(cmd, out):
 def test_another_cpu_gives_this_machines_bits(dem, tmp_path, model, name, text):
     scene = tmp_path / f"{name}.yaml"
     scene.write_text(text)
-    here = run([str(dem), "run", str(scene), "-o", str(tmp_path / "here.h5"), "--quiet"], tmp_path / "here.h5")
+    here = run([str(dem), "run", str(scene), "-o", str(tmp_path / "here.h5"), "--quiet"], tmp_path / "here.h5",
+               tool_env())
     assert here[1], "the run wrote datasets"
     there = run([QEMU, "-cpu", model, str(dem), "run", str(scene), "-o", str(tmp_path / "there.h5"), "--quiet"],
-                tmp_path / "there.h5")
+                tmp_path / "there.h5", emulated_env())
     what = f"{name}: emulated {model} ({MODELS[model][0]}) against this machine"
     assert there[0] == here[0] and sorted(there[1]) == sorted(here[1]), what
     differ = [k for k in here[1] if there[1][k] != here[1][k]]
