@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from conftest import TINY_BONDED_SCENE
-from test_solver_cli import (FAST_SCENE, attr_text, contents, dem_run, leftovers, run_dem,
+from test_solver_cli import (FAST_SCENE, assert_same_run, attr_text, contents, dem_run, leftovers, run_dem,
                              write_scene)
 
 # FAST_SCENE (60 particles) with plastic contacts, bonds of radius 0.68 min(R_i, R_j), and a weak
@@ -48,20 +48,16 @@ def bonded(dem, tmp_path_factory):
 
 
 def test_bonded_run_one_and_two_threads_bit_identical(bonded):
-    top1, data1, attrs1 = contents(bonded["t1"])
-    top2, data2, attrs2 = contents(bonded["t2"])
-    assert "bonds" in top1 and top1 == top2
-    assert sorted(data1) == sorted(data2)
+    one, two = contents(bonded["t1"]), contents(bonded["t2"])
+    top1, data1, _ = one
+    assert "bonds" in top1
     for name in ["bonds/breaks/strain", "bonds/breaks/mode", "bonds/compress_strain_0.0200/fn",
                  "timeseries/compress/stress", "snapshots/compress_strain_0.0500/broken_bonds"]:
         assert name in data1, name
     with h5py.File(bonded["t1"]) as f:
         modes = f["bonds/breaks/mode"][()]
     assert (modes == 1).sum() > 0 and (modes == 2).sum() > 0, "both failure modes exercised"
-    differ = [name for name in data1 if data1[name] != data2[name]]
-    assert not differ, f"datasets differ between --threads 1 and 2: {differ}"
-    for group in attrs1:
-        assert attrs1[group] == attrs2[group], f"attributes of {group} differ"
+    assert_same_run(one, two, "--threads 1 against 2")
 
 
 def test_bonds_leave_the_stages_before_bonding_bit_identical(bonded):

@@ -7,7 +7,7 @@ import h5py
 import numpy as np
 import pytest
 
-from test_solver_cli import FAST_SCENE, contents, dem_run, leftovers, run_dem
+from test_solver_cli import FAST_SCENE, assert_same_run, contents, dem_run, leftovers, run_dem
 
 # The fast scene (60 particles) with plastic contacts, compacted further and bonded with the
 # default bonds between pairs up to 2 um apart: one compact of ~50 particles and a few loose
@@ -108,13 +108,9 @@ def test_record_matches_its_own_time_series(brazilian):
 
 
 def test_one_and_two_threads_bit_identical(brazilian):
-    _, data1, attrs1 = contents(brazilian[1][1])
-    _, data2, attrs2 = contents(brazilian[2][1])
-    assert "timeseries/brazilian/stress" in data1
-    differ = [name for name in data1 if data1[name] != data2.get(name)]
-    assert not differ, differ
-    for group in attrs1:
-        assert attrs1[group] == attrs2[group], group
+    one, two = contents(brazilian[1][1]), contents(brazilian[2][1])
+    assert "timeseries/brazilian/stress" in one[1]
+    assert_same_run(one, two, "--threads 1 against 2")
 
 
 BAD = [

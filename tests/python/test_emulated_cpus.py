@@ -17,7 +17,7 @@ import pytest
 
 from conftest import TINY_SCENE, tool_env
 from test_simd_targets import PAPER_PHYSICS
-from test_solver_cli import contents
+from test_solver_cli import assert_same_run, contents
 
 QEMU = shutil.which("qemu-x86_64")
 pytestmark = pytest.mark.skipif(QEMU is None, reason="needs qemu-x86_64 (Debian's qemu-user; scripts/setup.sh)")
@@ -88,9 +88,4 @@ def test_another_cpu_gives_this_machines_bits(dem, tmp_path, model, name, text):
     assert here[1], "the run wrote datasets"
     there = run([QEMU, "-cpu", model, str(dem), "run", str(scene), "-o", str(tmp_path / "there.h5"), "--quiet"],
                 tmp_path / "there.h5", emulated_env())
-    what = f"{name}: emulated {model} ({MODELS[model][0]}) against this machine"
-    assert there[0] == here[0] and sorted(there[1]) == sorted(here[1]), what
-    differ = [k for k in here[1] if there[1][k] != here[1][k]]
-    assert not differ, f"{what}: datasets differ: {differ}"
-    differ = [g for g in here[2] if there[2].get(g) != here[2][g]]
-    assert not differ, f"{what}: attributes differ in {differ}"
+    assert_same_run(there, here, f"{name}: emulated {model} ({MODELS[model][0]}) against this machine")

@@ -15,7 +15,7 @@ import pytest
 
 from conftest import TINY_SCENE, tool_env
 from test_bonds_cli import BONDED
-from test_solver_cli import attr_text, contents
+from test_solver_cli import assert_same_run, attr_text, contents
 
 PAPER_PHYSICS = BONDED.replace(
     "contact:\n  normal: thornton_ning\n  yield_pressure: 300.0e6\n",
@@ -65,13 +65,8 @@ def test_every_target_and_thread_count_gives_the_same_bits(dem, tmp_path, name, 
                 "bonds must break for the comparison to cover it"
     runs = [(t, 1) for t in have if t != "scalar"] + [(have[0], 2), ("scalar", 2)]
     for simd, threads in runs:
-        top, data, attrs = run(dem, scene, tmp_path / f"{simd}_t{threads}.h5", simd, threads)
-        what = f"{name}: {simd}, {threads} thread(s) against scalar, 1 thread"
-        assert top == ref[0] and sorted(data) == sorted(ref[1]), what
-        differ = [k for k in ref[1] if data[k] != ref[1][k]]
-        assert not differ, f"{what}: datasets differ: {differ}"
-        differ = [g for g in ref[2] if attrs.get(g) != ref[2][g]]
-        assert not differ, f"{what}: attributes differ in {differ}"
+        got = run(dem, scene, tmp_path / f"{simd}_t{threads}.h5", simd, threads)
+        assert_same_run(got, ref, f"{name}: {simd}, {threads} thread(s) against scalar, 1 thread")
 
 
 def test_a_target_the_cpu_lacks_or_a_misspelt_one_is_refused_before_any_work(dem, tmp_path):

@@ -128,6 +128,19 @@ def contents(path):
     return top, data, attrs
 
 
+def assert_same_run(a, b, what):
+    """a and b: contents() of two run files; the same groups, and every dataset and attribute
+    equal to the bit."""
+    (top_a, data_a, attrs_a), (top_b, data_b, attrs_b) = a, b
+    assert top_a == top_b, f"{what}: top-level groups differ: {sorted(top_a ^ top_b)}"
+    assert sorted(data_a) == sorted(data_b), f"{what}: datasets differ in name: {sorted(set(data_a) ^ set(data_b))}"
+    differ = [k for k in data_a if data_a[k] != data_b[k]]
+    assert not differ, f"{what}: datasets differ: {differ}"
+    assert sorted(attrs_a) == sorted(attrs_b), f"{what}: attribute groups differ: {sorted(set(attrs_a) ^ set(attrs_b))}"
+    differ = [g for g in attrs_a if attrs_a[g] != attrs_b[g]]
+    assert not differ, f"{what}: attributes differ in {differ}"
+
+
 # ---- documentation and help ----------------------------------------------------------
 
 
@@ -251,21 +264,16 @@ def runs(dem, tmp_path_factory):
 
 
 def test_one_and_two_threads_bit_identical(runs):
-    top1, data1, attrs1 = contents(runs["t1"]["out"])
-    top2, data2, attrs2 = contents(runs["t2"]["out"])
-    assert top1 == top2 == {"timeseries", "snapshots", "contacts"}
-    assert sorted(data1) == sorted(data2)
+    one, two = contents(runs["t1"]["out"]), contents(runs["t2"]["out"])
+    top1, data1, _ = one
+    assert top1 == {"timeseries", "snapshots", "contacts"}
     # the file is not trivially empty: stages, snapshots and their contacts
     for name in ["timeseries/fill/time", "timeseries/compact/packing", "timeseries/unload/force_top",
                  "snapshots/compact_0.550/position", "snapshots/compact_end/force",
                  "contacts/compact_end/fn", "contacts/compact_0.550/i"]:
         assert name in data1, name
     assert np.frombuffer(data1["contacts/compact_end/fn"][2]).size > 10
-    differ = [name for name in data1 if data1[name] != data2[name]]
-    assert not differ, f"datasets differ between --threads 1 and 2: {differ}"
-    assert sorted(attrs1) == sorted(attrs2)
-    for group in attrs1:
-        assert attrs1[group] == attrs2[group], f"attributes of {group} differ"
+    assert_same_run(one, two, "--threads 1 against 2")
 
 
 def test_different_seed_gives_different_positions(runs):
