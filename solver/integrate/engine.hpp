@@ -104,7 +104,7 @@ class Engine final : public EngineBase {
   using Params = typename Law::Params;
 
   Engine(Params pp, Params pw, Real skin, Real reach)
-      : pp_(pp), pw_(pw), verlet_(skin, Law::kReachesBeyondContact ? reach : 0.0) {}
+      : pp_(pp), pw_(pw), verlet_(skin, Law::kReachesBeyondContact ? reach : 0.0), tight_skin_(kTightSkin * skin) {}
 
   bool integrates_rotation() const override { return Law::kTorque || bonds_; }
 
@@ -116,6 +116,9 @@ class Engine final : public EngineBase {
   void turn_quarter_about_x(System& s) override;  // engine_turn.hpp
   std::string law_name() const override { return Law::name(); }
   long list_builds() const override { return verlet_.builds(); }
+  /// Builds of the tight list (the lane pass of a bridge law) and its pairs now (0: none).
+  long tight_builds() const { return tight_builds_; }
+  std::size_t tight_pairs() const { return tight_.valid ? tight_.k.size() : 0; }
   std::size_t list_pairs() const override { return list_.size(); }
   void masses_changed(const System& s) override { VerletList::refresh_masses(s.p, list_); }
   const KernelTimes& times() const override { return times_; }
@@ -141,21 +144,43 @@ class Engine final : public EngineBase {
   void forces(System& s, Real dt, bool moments = true);
   bool walls_moved(const Walls& w) const;
   void rebuild(System& s);
+  bool uses_tight() const;
+  void rebuild_tight(const System& s);
 
   // engine_pairs.hpp
   void pair_pass(System& s, Real dt);
   void bridge_lane_pass(System& s, Real dt);
-  std::size_t row_split(std::size_t k) const;
+  template <bool kTight>
+  void bridge_lane_rows(System& s, Real dt);
+  std::size_t row_split(std::size_t k) const { return row_split(k, list_.first_start); }
+  static std::size_t row_split(std::size_t k, const std::vector<Index>& first_start);
   [[gnu::always_inline]] bool touching(const Particles& p, std::size_t k) const;
   [[gnu::always_inline]] void apart_pair(const Particles& p, std::size_t k);
   [[gnu::always_inline]] void contact_pair(const Particles& p, std::size_t k, Real dt);
 
   // engine_gather.hpp
+  /// Where the gather finds a particle's pairs: as first end the entries [first_start[i],
+  /// first_start[i+1]), pair first_k[e] (first_k null: pair e), as second end the entries
+  /// [second_start[i], second_start[i+1]), pair second_k[e]. The list's, or the tight list's.
+  struct GatherRows {
+    const Index* first_start;
+    const Index* first_k;
+    const Index* second_start;
+    const Index* second_k;
+  };
+  GatherRows list_rows() const {
+    return {list_.first_start.data(), nullptr, list_.second_start.data(), list_.second_pair.data()};
+  }
+  GatherRows tight_rows() const {
+    return {tight_.first_start.data(), tight_.k.data(), tight_.second_start.data(), tight_.second_k.data()};
+  }
   void gather(System& s);
   template <bool kSkipIdle = false>
-  [[gnu::always_inline]] void gather_one(System& s, std::size_t i);
-  template <bool kSkipIdle = false>
-  void gather_deferred(System& s, std::size_t t, std::size_t nt);
+  [[gnu::always_inline]] void gather_one(System& s, std::size_t i) { gather_one<kSkipIdle, false>(s, i, list_rows()); }
+  template <bool kSkipIdle, bool kMapped>
+  [[gnu::always_inline]] void gather_one(System& s, std::size_t i, const GatherRows& g);
+  template <bool kSkipIdle = false, bool kMapped = false>
+  void gather_deferred(System& s, std::size_t t, std::size_t nt, const GatherRows& g);
   void apply_moments(System& s, Real dt);
   void moments_range(System& s, Real dt, std::size_t i0, std::size_t i1);
 
@@ -205,6 +230,9 @@ class Engine final : public EngineBase {
   /// Particles per batch of the kicks' static split between threads.
   static constexpr std::size_t kBatch = 8;
   static constexpr std::size_t kMomentBlock = 512;  // particles: their torques, spins stay in L1
+  /// The tight list's skin, a fraction of the list's: 1/2, 1/4, 1/8 and 1/16 measured, 1/4 to
+  /// 1/16 alike on the dense benchmark (docs/performance.md, "The tight list").
+  static constexpr Real kTightSkin = 0.25;
 
   Params pp_, pw_;
   KernelTimes times_;
@@ -255,6 +283,21 @@ class Engine final : public EngineBase {
   std::vector<std::vector<Index>> deferred_;  // per thread: particles gathered after the barrier
   TimedSplit pair_split_;  // the pair passes' rows per thread, by their measured times
   int moved_ = -1;  // the last drift's displacement test (1: rebuild), -1 when not made
+  /// The tight list (the lane pass of the bridge laws): the listed pairs within tight_skin_ of
+  /// touching at its build, or acting then, in the list's order. No other listed pair can
+  /// touch (and so act) until some particle has moved tight_skin_/2 from x_build, and a pair
+  /// that does not act has zero forces, so the pass sweeps and gathers these alone: the same
+  /// bits. Rebuilt from the list (no re-sort) when that happens, and after every list build.
+  struct TightList {
+    std::vector<Index> k, i, j;  // the list's pair index and ends
+    std::vector<Real> rsum;
+    std::vector<Index> first_start, second_start, second_k;  // as PairList's, second_k: the list's pair
+    std::vector<Vec3> x_build;
+    bool valid = false;
+  } tight_;
+  Real tight_skin_;       // 0: no tight list
+  int tight_moved_ = -1;  // the last drift's test against tight_.x_build, -1 when not made
+  long tight_builds_ = 0;
 };
 
 }  // namespace dem

@@ -31,9 +31,11 @@ inline void Engine<Law>::gather(System& s) {
 /// weight or at +0 (the weight has no -0: System::gravity is built as 0 - g): in
 /// round-to-nearest only -0 + -0 (or -0 - +0) gives -0, so these sums are never -0 and
 /// x + (+-0) = x. The same bits either way.
+/// kMapped: g is the tight list's rows (its entries name the list's pairs); the pairs it
+/// leaves out do not act, so their zeros are left out as kSkipIdle leaves them out.
 template <class Law>
-template <bool kSkipIdle>
-[[gnu::always_inline]] inline void Engine<Law>::gather_one(System& s, std::size_t i) {
+template <bool kSkipIdle, bool kMapped>
+[[gnu::always_inline]] inline void Engine<Law>::gather_one(System& s, std::size_t i, const GatherRows& g) {
   Particles& p = s.p;
   if constexpr (kSkipIdle) {
     // none of its pairs acts (busy_, the bridge lane pass): the weight plus nothing, r x +0 = +0
@@ -46,7 +48,8 @@ template <bool kSkipIdle>
   }
   Vec3 f = p.m[i] * s.gravity;
   Vec3 arm = Vec3::Zero(), mom = Vec3::Zero();
-  for (Index k = list_.first_start[i]; k < list_.first_start[i + 1]; ++k) {
+  for (Index e = g.first_start[i]; e < g.first_start[i + 1]; ++e) {
+    const Index k = kMapped ? g.first_k[e] : e;
     if constexpr (kSkipIdle) {
       if (!active_[k]) continue;
     }
@@ -54,8 +57,8 @@ template <bool kSkipIdle>
     if constexpr (Law::kTorque) arm += arm_[k];
     if constexpr (Law::kMoments) mom += mi_[k];
   }
-  for (Index q = list_.second_start[i]; q < list_.second_start[i + 1]; ++q) {
-    const Index k = list_.second_pair[q];
+  for (Index q = g.second_start[i]; q < g.second_start[i + 1]; ++q) {
+    const Index k = g.second_k[q];
     if constexpr (kSkipIdle) {
       if (!active_[k]) continue;
     }
@@ -71,14 +74,14 @@ template <bool kSkipIdle>
 /// After the barrier of a pass by rows: thread t of nt gathers its even share of the particles
 /// every thread deferred (those with a pair in another thread's rows).
 template <class Law>
-template <bool kSkipIdle>
-inline void Engine<Law>::gather_deferred(System& s, std::size_t t, std::size_t nt) {
+template <bool kSkipIdle, bool kMapped>
+inline void Engine<Law>::gather_deferred(System& s, std::size_t t, std::size_t nt, const GatherRows& g) {
   std::size_t total = 0;
   for (std::size_t u = 0; u < nt; ++u) total += deferred_[u].size();
   std::size_t from = total * t / nt, to = total * (t + 1) / nt, base = 0;
   for (std::size_t u = 0; u < nt && from < to; ++u) {
     const std::vector<Index>& d = deferred_[u];
-    for (; from < to && from - base < d.size(); ++from) gather_one<kSkipIdle>(s, std::size_t(d[from - base]));
+    for (; from < to && from - base < d.size(); ++from) gather_one<kSkipIdle, kMapped>(s, std::size_t(d[from - base]), g);
     base += d.size();
   }
 }

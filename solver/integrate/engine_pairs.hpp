@@ -120,7 +120,7 @@ inline void Engine<Law>::pair_pass(System& s, Real dt) {
       gather_done(hi);
       pair_split_.record(t, omp_get_wtime() - t_start, hi - lo);
       team_barrier();
-      gather_deferred(s, t, nt);
+      gather_deferred(s, t, nt, list_rows());
     });
     pair_split_.update();
   }
@@ -139,8 +139,22 @@ inline void Engine<Law>::pair_pass(System& s, Real dt) {
 /// the paper's fill (docs/performance.md).
 template <class Law>
 inline void Engine<Law>::bridge_lane_pass(System& s, Real dt) {
+  const bool tight = tight_.valid;  // sweep and gather the tight list's pairs (forces() built it)
+  if (tight) {
+    bridge_lane_rows<true>(s, dt);
+  } else {
+    bridge_lane_rows<false>(s, dt);
+  }
+}
+
+/// kTight: the pass over the tight list's pairs (tight_), else over the list's.
+template <class Law>
+template <bool kTight>
+inline void Engine<Law>::bridge_lane_rows(System& s, Real dt) {
   const Particles& p = s.p;
-  const std::size_t np = list_.size();
+  const std::size_t np = kTight ? tight_.k.size() : list_.size();
+  const std::vector<Index>& first_start = kTight ? tight_.first_start : list_.first_start;
+  const GatherRows rows = kTight ? tight_rows() : list_rows();
   const std::size_t nthreads = team_size();
   if (touching_.size() < nthreads) touching_.resize(nthreads);
   if (deferred_.size() < nthreads) deferred_.resize(nthreads);
@@ -149,6 +163,9 @@ inline void Engine<Law>::bridge_lane_pass(System& s, Real dt) {
   if constexpr (Law::kMoments) roll_.resize(p.size());
   const simd::ParticleArrays pa = arrays(s.p);
   const simd::PairArrays pl{list_.i.data(), list_.j.data(), list_.rsum.data(), list_.m_star.data()};
+  // the pairs the sweep reads: the tight list's copies of their ends and R_i + R_j
+  const simd::PairArrays ps_list = kTight ? simd::PairArrays{tight_.i.data(), tight_.j.data(), tight_.rsum.data(), nullptr} : pl;
+  const Index* const kmap = kTight ? tight_.k.data() : nullptr;
   const simd::PaperParams kp = BridgeLaneKernel<Law>::params(pp_);
   const simd::PaperLayout layout = BridgeLaneKernel<Law>::layout();
   const simd::PaperState ps{reinterpret_cast<double*>(hist_.data()), reinterpret_cast<double*>(fpair_.data()),
@@ -169,7 +186,7 @@ inline void Engine<Law>::bridge_lane_pass(System& s, Real dt) {
   auto mark = [&](Index a) { std::atomic_ref<std::uint8_t>(busy_[std::size_t(a)]).store(1, std::memory_order_relaxed); };
   auto chunk = [&](std::size_t t, std::size_t k0, std::size_t k1, const simd::Touching& tb, Index* apart) {
     std::size_t n_apart = 0;
-    const std::size_t n_touch = simd::sweep_bridged(k0, k1, pa.x, pl, active_.data(), tb, 0, apart, n_apart);
+    const std::size_t n_touch = simd::sweep_bridged(k0, k1, pa.x, ps_list, active_.data(), tb, 0, apart, n_apart, kmap);
     if (idle) {  // only these pairs can act this step (an idle one stays idle)
       for (std::size_t q = 0; q < n_touch; ++q) mark(tb.i[q]), mark(tb.j[q]);
       for (std::size_t q = 0; q < n_apart; ++q) mark(list_.i[std::size_t(apart[q])]), mark(list_.j[std::size_t(apart[q])]);
@@ -187,9 +204,10 @@ inline void Engine<Law>::bridge_lane_pass(System& s, Real dt) {
     std::vector<Index>& apart = apart_[t];
     apart.resize(kBridgeChunk + simd::kMaxWidth);  // the sweep writes a batch past the last
     // each thread a run of whole rows (particles [plo, phi)), its share of the pairs
-    const std::size_t plo = t == 0 ? 0 : row_split(pair_split_.start(t, nt, np));
-    const std::size_t phi = t + 1 == nt ? p.size() : row_split(pair_split_.start(t + 1, nt, np));
-    const std::size_t lo = list_.first_start[plo], hi = list_.first_start[phi];
+    const std::size_t plo = t == 0 ? 0 : row_split(pair_split_.start(t, nt, np), first_start);
+    const std::size_t phi = t + 1 == nt ? p.size() : row_split(pair_split_.start(t + 1, nt, np), first_start);
+    const std::size_t lo = first_start[plo], hi = first_start[phi];
+    const std::size_t lo_pair = list_.first_start[plo];  // the list's first pair of these rows
     std::vector<Index>& later = deferred_[t];
     later.clear();
     std::size_t next = plo;  // particles [plo, next) are gathered or deferred
@@ -197,10 +215,10 @@ inline void Engine<Law>::bridge_lane_pass(System& s, Real dt) {
       const std::size_t end = std::min(hi, k + kBridgeChunk);
       chunk(t, k, end, tb, apart.data());
       // particle i is done when its row is: its pairs as second lie in earlier rows
-      for (; next < phi && std::size_t(list_.first_start[next + 1]) <= end; ++next) {
-        const Index s0 = list_.second_start[next];
-        if (s0 == list_.second_start[next + 1] || std::size_t(list_.second_pair[s0]) >= lo)
-          sparse ? gather_one<true>(s, next) : gather_one<false>(s, next);
+      for (; next < phi && std::size_t(first_start[next + 1]) <= end; ++next) {
+        const Index s0 = rows.second_start[next];
+        if (s0 == rows.second_start[next + 1] || std::size_t(rows.second_k[s0]) >= lo_pair)
+          sparse ? gather_one<true, kTight>(s, next, rows) : gather_one<false, kTight>(s, next, rows);
         else
           later.push_back(Index(next));
       }
@@ -208,15 +226,14 @@ inline void Engine<Law>::bridge_lane_pass(System& s, Real dt) {
     for (; next < phi; ++next) later.push_back(Index(next));  // rows without pairs past hi
     pair_split_.record(t, omp_get_wtime() - t_start, hi - lo);
     team_barrier();
-    sparse ? gather_deferred<true>(s, t, nt) : gather_deferred<false>(s, t, nt);
+    sparse ? gather_deferred<true, kTight>(s, t, nt, rows) : gather_deferred<false, kTight>(s, t, nt, rows);
   });
   pair_split_.update();
 }
 
 /// The first particle whose row starts at or after pair k (rows are contiguous, by i).
 template <class Law>
-inline std::size_t Engine<Law>::row_split(std::size_t k) const {
-  const auto& fs = list_.first_start;
+inline std::size_t Engine<Law>::row_split(std::size_t k, const std::vector<Index>& fs) {
   return std::size_t(std::lower_bound(fs.begin(), fs.end() - 1, Index(k)) - fs.begin());
 }
 

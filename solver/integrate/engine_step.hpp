@@ -44,19 +44,28 @@ inline void Engine<Law>::step_impl(System& s, Real dt) {
   // in lanes the drift also makes the list's displacement test (forces() reads moved_)
   const double* xb = lanes ? reinterpret_cast<const double*>(verlet_.build_positions(n)) : nullptr;
   const double lim2 = verlet_.rebuild_limit2();
-  int moved = 0;
+  // and the tight list's, against its own positions (a margin of a tenth of its skin)
+  const double* xt = xb && tight_.valid && tight_.x_build.size() == n ? reinterpret_cast<const double*>(tight_.x_build.data()) : nullptr;
+  const double lim2t = 0.2025 * tight_skin_ * tight_skin_;  // (0.45 skin_t)^2
+  int moved = 0, moved_t = 0;
   team([&](std::size_t t, std::size_t nt) {
     const auto [i0, i1] = thread_particles(n, nt, t);
     if (lanes) {
-      if (simd::kick_first(pa, i0, i1, h, dt, alpha, kDamp, kRot, xb, lim2)) {
+      bool mt = false;
+      if (simd::kick_first(pa, i0, i1, h, dt, alpha, kDamp, kRot, xb, lim2, xt, lim2t, &mt)) {
 #pragma omp atomic write
         moved = 1;
+      }
+      if (mt) {
+#pragma omp atomic write
+        moved_t = 1;
       }
     } else {
       kick::first<kDamp, kRot>(p, i0, i1, h, dt, alpha);
     }
   });
   moved_ = xb ? moved : -1;
+  tight_moved_ = xt ? moved_t : -1;
   s.walls.top_z += s.walls.top_vz * dt;
   times_.integrate += omp_get_wtime() - t0;
   // Without bonds (which add theirs after the moments) each thread adds its particles' rolling
@@ -125,9 +134,16 @@ inline void Engine<Law>::forces(System& s, Real dt, bool moments) {
   double t0 = omp_get_wtime();
   const int moved = moved_;  // the step's drift made the test (step_impl), or -1
   moved_ = -1;
+  const int moved_t = tight_moved_;
+  tight_moved_ = -1;
   if (!built_once_ || (moved >= 0 ? moved != 0 : verlet_.needs_rebuild(s.p)) || walls_moved(s.walls)) {
     built_once_ = true;
     rebuild(s);
+  }
+  if (uses_tight()) {
+    if (!tight_.valid || moved_t != 0) rebuild_tight(s);
+  } else {
+    tight_.valid = false;
   }
   double t1 = omp_get_wtime();
   times_.neighbor += t1 - t0;
@@ -150,6 +166,53 @@ inline void Engine<Law>::forces(System& s, Real dt, bool moments) {
     bonds_->apply(s.p, dt, s.time + dt, s.step + 1, s.walls.top_z);
     times_.bonds += omp_get_wtime() - t1;
   }
+}
+
+/// The lane pass of a bridge law sweeps the tight list (a non-zero tight skin).
+template <class Law>
+inline bool Engine<Law>::uses_tight() const {
+  if constexpr (BridgeLaneKernel<Law>::kAvailable) {
+    return tight_skin_ > 0 && simd::lanes() && BridgeLaneKernel<Law>::usable(pp_);
+  } else {
+    return false;
+  }
+}
+
+/// The tight list from the list: each listed pair within tight_skin_ of touching now, or that
+/// acted in the last pass (a bridge may hold it apart), in the list's order.
+template <class Law>
+inline void Engine<Law>::rebuild_tight(const System& s) {
+  const Particles& p = s.p;
+  const std::size_t n = p.size(), np = list_.size();
+  TightList& T = tight_;
+  T.k.clear();
+  T.i.clear();
+  T.j.clear();
+  T.rsum.clear();
+  T.first_start.assign(n + 1, 0);
+  T.second_start.assign(n + 1, 0);
+  for (std::size_t k = 0; k < np; ++k) {
+    const Index a = list_.i[k], b = list_.j[k];
+    const Real reach = list_.rsum[k] + tight_skin_;
+    if (active_[k] || (p.x[b] - p.x[a]).squaredNorm() < reach * reach) {
+      T.k.push_back(Index(k));
+      T.i.push_back(a);
+      T.j.push_back(b);
+      T.rsum.push_back(list_.rsum[k]);
+      ++T.first_start[std::size_t(a) + 1];
+      ++T.second_start[std::size_t(b) + 1];
+    }
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    T.first_start[i + 1] += T.first_start[i];
+    T.second_start[i + 1] += T.second_start[i];
+  }
+  T.second_k.resize(T.k.size());
+  std::vector<Index> at(T.second_start.begin(), T.second_start.end() - 1);
+  for (std::size_t e = 0; e < T.k.size(); ++e) T.second_k[std::size_t(at[std::size_t(T.j[e])]++)] = T.k[e];
+  T.x_build = p.x;
+  T.valid = true;
+  ++tight_builds_;
 }
 
 /// Walls moved (or changed) by more than half the skin since the last build.
@@ -192,6 +255,7 @@ inline void Engine<Law>::rebuild(System& s) {
   }
   const std::vector<Index> order =
       verlet_.build(p, list_, Law::kReachesBeyondContact ? &sticky : nullptr);
+  tight_.valid = false;  // built again from the new list
   if (bonds_) bonds_->remap(order);
   for (int w = 0; w < Walls::kCount; ++w) {
     permute(wall_hist_[w], order);
@@ -263,6 +327,7 @@ inline void Engine<Law>::state(A& a, const BondSpec& spec) {
   std::uint8_t has_bonds = bonds_ != nullptr;
   a.io(has_bonds);
   if constexpr (A::kLoading) {
+    tight_.valid = false;
     const std::size_t np = list_.size();
     fpair_.assign(np, Vec3::Zero());
     if constexpr (Law::kTorque) arm_.assign(np, Vec3::Zero());

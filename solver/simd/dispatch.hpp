@@ -164,10 +164,12 @@ struct PaperState {
 
 /// The first sweep of a law with bridges over the listed pairs [k0, k1): appends the touching
 /// ones to out from slot n_touch on (returns the new count) and those apart but active (a bridge
-/// may hold them) to apart from slot n_apart on; it changes no state.
+/// may hold them) to apart from slot n_apart on; it changes no state. With kmap, list is a
+/// subset of the pair list (the tight list): entry k is the list's pair kmap[k], whose index
+/// goes to out.k and apart and whose flag is active[kmap[k]].
 std::size_t sweep_bridged(std::size_t k0, std::size_t k1, const double* x, const PairArrays& list,
                           const std::uint8_t* active, const Touching& out, std::size_t n_touch, Index* apart,
-                          std::size_t& n_apart);
+                          std::size_t& n_apart, const Index* kmap = nullptr);
 
 /// The paper's law on the touching pairs t[q0, q1) in full batches of the target's width;
 /// returns where it stopped (the rest, fewer than a batch, is the caller's). A bridge forms on
@@ -195,9 +197,11 @@ std::size_t paper_die(const Index* cand, std::size_t q0, std::size_t q1, double 
 /// local damping alpha when damp, the rotation when rot: v += h/m F, x += dt v, w += h/I T.
 /// With x_build (3 doubles a particle, the list's positions at its last build), true when a
 /// particle's new position is more than sqrt(lim2) from it: VerletList::needs_rebuild's test,
-/// made while the positions are in registers (false without x_build).
+/// made while the positions are in registers (false without x_build). With x_tight too (the
+/// tight list's positions at its build), *moved_tight says the same of x_tight and lim2t.
 bool kick_first(const ParticleArrays& p, std::size_t i0, std::size_t i1, double h, double dt,
-                double alpha, bool damp, bool rot, const double* x_build = nullptr, double lim2 = 0);
+                double alpha, bool damp, bool rot, const double* x_build = nullptr, double lim2 = 0,
+                const double* x_tight = nullptr, double lim2t = 0, bool* moved_tight = nullptr);
 /// The second half kick; true when a particle moves more than 0.2 of its radius in a step.
 /// With moments (and rot): first t += those rolling moments (3 doubles a particle), capped at
 /// I |w| / dt where capped (add_capped_moments), then the kick from the new t in registers.

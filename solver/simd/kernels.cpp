@@ -46,7 +46,7 @@ std::size_t Sweep(std::size_t k0, std::size_t k1, const double* x, const PairArr
     }
   }
   for (; k < k1; ++k) {  // the scalar tail: the same test, the same bits
-    if (touching_one(out, n, k, x, list)) {
+    if (touching_one(out, n, k, x, list, Index(k))) {
       ++n;
     } else if (st.active[k]) {
       std::memset(st.xi + 3 * k, 0, 3 * sizeof(double));
@@ -225,17 +225,20 @@ HWY_INLINE void kick_flat(double* v, const double* f, V c, V alpha, V out[3]) {
 /// (x - x_build).squaredNorm() > lim2, with the same operations). A batch whose every squared
 /// component is at most lim2 (1 - 1e-12) / 3 has no particle past the limit (three such terms
 /// and two roundings stay below lim2), so only a batch that fails that bound takes the test.
-template <bool kDamp, bool kRot, bool kMoved>
+/// kTight: the same test against x_tight and lim2t (the tight list's), into any_t.
+template <bool kDamp, bool kRot, bool kMoved, bool kTight = false>
 bool first_range(const ParticleArrays& p, std::size_t i0, std::size_t i1, double h, double dt, double alpha,
-                 const double* x_build, double lim2) {
+                 const double* x_build, double lim2, const double* x_tight = nullptr, double lim2t = 0,
+                 bool* any_t = nullptr) {
   const V al = splat(alpha), hs = splat(h), dts = splat(dt), lim = splat(lim2);
   const V third = splat(lim2 * ((1 - 1e-12) / 3));
-  bool any = false;
+  const V lim_t = splat(lim2t), third_t = splat(lim2t * ((1 - 1e-12) / 3));
+  bool any = false, tight = false;
   std::size_t i = i0;
   for (; i + kN <= i1; i += kN) {
     V v[3];
     kick_flat<kDamp>(p.v + 3 * i, p.f + 3 * i, hs * hn::LoadU(D(), p.inv_m + i), al, v);
-    M near = hn::FirstN(D(), 0);
+    M near = hn::FirstN(D(), 0), near_t = hn::FirstN(D(), 0);
     for (std::size_t k = 0; k < 3; ++k) {
       double* x = p.x + 3 * i + k * kN;
       const V xn = hn::LoadU(D(), x) + dts * v[k];
@@ -244,10 +247,18 @@ bool first_range(const ParticleArrays& p, std::size_t i0, std::size_t i1, double
         const V d = xn - hn::LoadU(D(), x_build + 3 * i + k * kN);
         near = hn::Or(near, hn::Gt(d * d, third));
       }
+      if constexpr (kTight) {
+        const V d = xn - hn::LoadU(D(), x_tight + 3 * i + k * kN);
+        near_t = hn::Or(near_t, hn::Gt(d * d, third_t));
+      }
     }
     if constexpr (kMoved) {
       if (HWY_UNLIKELY(!any && !hn::AllFalse(D(), near)))
         any = !hn::AllFalse(D(), hn::Gt(squared_norm(load_rows(p.x + 3 * i) - load_rows(x_build + 3 * i)), lim));
+    }
+    if constexpr (kTight) {
+      if (HWY_UNLIKELY(!tight && !hn::AllFalse(D(), near_t)))
+        tight = !hn::AllFalse(D(), hn::Gt(squared_norm(load_rows(p.x + 3 * i) - load_rows(x_tight + 3 * i)), lim_t));
     }
     if constexpr (kRot) {
       V w[3];
@@ -258,13 +269,18 @@ bool first_range(const ParticleArrays& p, std::size_t i0, std::size_t i1, double
     first_one<kDamp, kRot>(p, i, h, dt, alpha);
     if constexpr (kMoved)
       any |= (reinterpret_cast<const Vec3*>(p.x)[i] - reinterpret_cast<const Vec3*>(x_build)[i]).squaredNorm() > lim2;
+    if constexpr (kTight)
+      tight |= (reinterpret_cast<const Vec3*>(p.x)[i] - reinterpret_cast<const Vec3*>(x_tight)[i]).squaredNorm() > lim2t;
   }
+  if constexpr (kTight) *any_t = tight;
   return any;
 }
 
 template <bool kDamp, bool kRot>
 bool first_range(const ParticleArrays& p, std::size_t i0, std::size_t i1, double h, double dt, double alpha,
-                 const double* x_build, double lim2) {
+                 const double* x_build, double lim2, const double* x_tight, double lim2t, bool* any_t) {
+  if (x_build && x_tight)
+    return first_range<kDamp, kRot, true, true>(p, i0, i1, h, dt, alpha, x_build, lim2, x_tight, lim2t, any_t);
   return x_build ? first_range<kDamp, kRot, true>(p, i0, i1, h, dt, alpha, x_build, lim2)
                  : first_range<kDamp, kRot, false>(p, i0, i1, h, dt, alpha, nullptr, 0);
 }
@@ -333,12 +349,12 @@ bool second_range(const ParticleArrays& p, std::size_t i0, std::size_t i1, doubl
 }
 
 bool KickFirst(const ParticleArrays& p, std::size_t i0, std::size_t i1, double h, double dt, double alpha,
-               bool damp, bool rot, const double* xb, double lim2) {
+               bool damp, bool rot, const double* xb, double lim2, const double* xt, double lim2t, bool* moved_t) {
   if (damp)
-    return rot ? first_range<true, true>(p, i0, i1, h, dt, alpha, xb, lim2)
-               : first_range<true, false>(p, i0, i1, h, dt, alpha, xb, lim2);
-  return rot ? first_range<false, true>(p, i0, i1, h, dt, alpha, xb, lim2)
-             : first_range<false, false>(p, i0, i1, h, dt, alpha, xb, lim2);
+    return rot ? first_range<true, true>(p, i0, i1, h, dt, alpha, xb, lim2, xt, lim2t, moved_t)
+               : first_range<true, false>(p, i0, i1, h, dt, alpha, xb, lim2, xt, lim2t, moved_t);
+  return rot ? first_range<false, true>(p, i0, i1, h, dt, alpha, xb, lim2, xt, lim2t, moved_t)
+             : first_range<false, false>(p, i0, i1, h, dt, alpha, xb, lim2, xt, lim2t, moved_t);
 }
 
 bool KickSecond(const ParticleArrays& p, std::size_t i0, std::size_t i1, double h, double dt, double alpha,
@@ -513,8 +529,10 @@ std::size_t hertz_mindlin_die(const Index* cand, std::size_t q0, std::size_t q1,
   return HWY_DYNAMIC_DISPATCH(HertzMindlinDie)(cand, q0, q1, rc, p, pw, xi, act, wall_f, wall_touch, acc, dt);
 }
 bool kick_first(const ParticleArrays& p, std::size_t i0, std::size_t i1, double h, double dt, double alpha,
-                bool damp, bool rot, const double* x_build, double lim2) {
-  return HWY_DYNAMIC_DISPATCH(KickFirst)(p, i0, i1, h, dt, alpha, damp, rot, x_build, lim2);
+                bool damp, bool rot, const double* x_build, double lim2, const double* x_tight, double lim2t,
+                bool* moved_tight) {
+  return HWY_DYNAMIC_DISPATCH(KickFirst)(p, i0, i1, h, dt, alpha, damp, rot, x_build, lim2, x_tight, lim2t,
+                                         moved_tight);
 }
 bool kick_second(const ParticleArrays& p, std::size_t i0, std::size_t i1, double h, double dt, double alpha,
                  bool damp, bool rot, const double* moments, bool capped) {

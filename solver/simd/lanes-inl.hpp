@@ -257,12 +257,14 @@ HWY_INLINE unsigned nonzero_bits(const std::uint8_t* flags) {
 
 /// The touching pairs of the batch k..k+kN-1 (bits of touch), with their particles and d, stored
 /// to out from slot n on, compressed; every slot of the batch is written (those past the
-/// touching ones are slack). Returns the new count.
+/// touching ones are slack). Returns the new count. kk: the batch's pair indices where they
+/// are not k..k+kN-1 (a sweep of the tight list).
 HWY_INLINE std::size_t put_touching(const Touching& out, std::size_t n, std::size_t k, const Index* ia,
-                                    const Index* ib, const V3& d, unsigned touch) {
+                                    const Index* ib, const V3& d, unsigned touch, const Index* kk = nullptr) {
 #if HWY_TARGET == HWY_AVX3
   const __mmask8 m = __mmask8(touch);
-  const __m256i kv = _mm256_add_epi32(_mm256_set1_epi32(int(k)), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7));
+  const __m256i kv = kk ? _mm256_loadu_si256(reinterpret_cast<const __m256i*>(kk))
+                        : _mm256_add_epi32(_mm256_set1_epi32(int(k)), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7));
   auto put_i = [&](Index* to, __m256i v) {
     _mm256_storeu_si256(reinterpret_cast<__m256i*>(to + n), _mm256_maskz_compress_epi32(m, v));
   };
@@ -304,7 +306,8 @@ HWY_INLINE std::size_t put_touching(const Touching& out, std::size_t n, std::siz
     _mm_storeu_si128(reinterpret_cast<__m128i*>(to + n),
                      _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(_mm256_castsi128_si256(v), pi)));
   };
-  put_i(out.k, _mm_add_epi32(_mm_set1_epi32(int(k)), _mm_setr_epi32(0, 1, 2, 3)));
+  put_i(out.k, kk ? _mm_loadu_si128(reinterpret_cast<const __m128i*>(kk))
+                  : _mm_add_epi32(_mm_set1_epi32(int(k)), _mm_setr_epi32(0, 1, 2, 3)));
   put_i(out.i, _mm_loadu_si128(reinterpret_cast<const __m128i*>(ia)));
   put_i(out.j, _mm_loadu_si128(reinterpret_cast<const __m128i*>(ib)));
   put_d(out.dx, d.x.raw);
@@ -317,7 +320,7 @@ HWY_INLINE std::size_t put_touching(const Touching& out, std::size_t n, std::siz
   hn::Store(d.y, D(), dy);
   hn::Store(d.z, D(), dz);
   for (std::size_t l = 0; l < kN; ++l) {  // every slot written, the cursor moves on touch
-    out.k[n] = Index(k + l);
+    out.k[n] = kk ? kk[l] : Index(k + l);
     out.i[n] = ia[l];
     out.j[n] = ib[l];
     out.dx[n] = dx[l];
@@ -329,14 +332,15 @@ HWY_INLINE std::size_t put_touching(const Touching& out, std::size_t n, std::siz
 #endif
 }
 
-/// The scalar tail's test of pair k, the same bits: appended to out at slot n when it touches.
+/// The scalar tail's test of pair k, the same bits: appended to out at slot n, as pair kk,
+/// when it touches.
 HWY_INLINE bool touching_one(const Touching& out, std::size_t n, std::size_t k, const double* x,
-                             const PairArrays& list) {
+                             const PairArrays& list, Index kk) {
   const double* xa = x + 3 * std::ptrdiff_t(list.i[k]);
   const double* xb = x + 3 * std::ptrdiff_t(list.j[k]);
   const double dx = xb[0] - xa[0], dy = xb[1] - xa[1], dz = xb[2] - xa[2];
   if (!((dx * dx + dy * dy) + dz * dz < list.rsum[k] * list.rsum[k])) return false;
-  out.k[n] = Index(k);
+  out.k[n] = kk;
   out.i[n] = list.i[k];
   out.j[n] = list.j[k];
   out.dx[n] = dx;

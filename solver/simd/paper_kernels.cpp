@@ -33,9 +33,11 @@ HWY_INLINE void store_idx(V v, double* base, const I* id, std::ptrdiff_t stride,
 
 // ---- the first sweep of a law with bridges ------------------------------------------------------
 
-std::size_t SweepBridged(std::size_t k0, std::size_t k1, const double* x, const PairArrays& list,
-                         const std::uint8_t* active, const Touching& out, std::size_t n, Index* apart,
-                         std::size_t& n_apart) {
+/// kMapped: entry k of list is the pair km[k] (SweepBridged's kmap).
+template <bool kMapped>
+HWY_INLINE std::size_t sweep_bridged(std::size_t k0, std::size_t k1, const double* x, const PairArrays& list,
+                                     const std::uint8_t* active, const Touching& out, std::size_t n, Index* apart,
+                                     std::size_t& n_apart, const Index* km) {
   std::size_t k = k0, na = n_apart;
   for (; k + kN <= k1; k += kN) {
     const Index* ia = list.i + k;
@@ -43,18 +45,34 @@ std::size_t SweepBridged(std::size_t k0, std::size_t k1, const double* x, const 
     const V3 d = load_idx3(x, ib) - load_idx3(x, ia);
     const V rs = hn::LoadU(D(), list.rsum + k);
     const unsigned touch = bits(hn::Lt(squared_norm(d), rs * rs));
-    n = put_touching(out, n, k, ia, ib, d, touch);
-    for (unsigned am = nonzero_bits(active + k) & ~touch; am != 0; am &= am - 1) apart[na++] = Index(k + std::size_t(__builtin_ctz(am)));
+    if constexpr (kMapped) {
+      const Index* kk = km + k;
+      n = put_touching(out, n, k, ia, ib, d, touch, kk);
+      unsigned act = 0;
+      for (std::size_t l = 0; l < kN; ++l) act |= unsigned(active[kk[l]] != 0) << l;
+      for (unsigned am = act & ~touch; am != 0; am &= am - 1) apart[na++] = kk[__builtin_ctz(am)];
+    } else {
+      n = put_touching(out, n, k, ia, ib, d, touch);
+      for (unsigned am = nonzero_bits(active + k) & ~touch; am != 0; am &= am - 1) apart[na++] = Index(k + std::size_t(__builtin_ctz(am)));
+    }
   }
   for (; k < k1; ++k) {  // the scalar tail: the same test, the same bits
-    if (touching_one(out, n, k, x, list)) {
+    const Index kk = kMapped ? km[k] : Index(k);
+    if (touching_one(out, n, k, x, list, kk)) {
       ++n;
-    } else if (active[k]) {
-      apart[na++] = Index(k);
+    } else if (active[kk]) {
+      apart[na++] = kk;
     }
   }
   n_apart = na;
   return n;
+}
+
+std::size_t SweepBridged(std::size_t k0, std::size_t k1, const double* x, const PairArrays& list,
+                         const std::uint8_t* active, const Touching& out, std::size_t n, Index* apart,
+                         std::size_t& n_apart, const Index* kmap) {
+  return kmap ? sweep_bridged<true>(k0, k1, x, list, active, out, n, apart, n_apart, kmap)
+              : sweep_bridged<false>(k0, k1, x, list, active, out, n, apart, n_apart, nullptr);
 }
 
 // ---- Thornton-Ning + Mindlin (paper form) + constant-torque rolling spring + pendular bridge -----
@@ -548,8 +566,8 @@ void cbrt_lanes(const double* x, double* out, std::size_t n) { HWY_DYNAMIC_DISPA
 
 std::size_t sweep_bridged(std::size_t k0, std::size_t k1, const double* x, const PairArrays& list,
                           const std::uint8_t* active, const Touching& out, std::size_t n_touch, Index* apart,
-                          std::size_t& n_apart) {
-  return HWY_DYNAMIC_DISPATCH(SweepBridged)(k0, k1, x, list, active, out, n_touch, apart, n_apart);
+                          std::size_t& n_apart, const Index* kmap) {
+  return HWY_DYNAMIC_DISPATCH(SweepBridged)(k0, k1, x, list, active, out, n_touch, apart, n_apart, kmap);
 }
 std::size_t paper_pairs(const Touching& t, std::size_t q0, std::size_t q1, const ParticleArrays& p,
                         const PaperParams& pp, const PaperLayout& layout, const PaperState& st, double dt) {

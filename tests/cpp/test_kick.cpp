@@ -170,6 +170,59 @@ TEST(Kick, DriftMakesTheListsDisplacementTest) {
   });
 }
 
+// The same drift makes the tight list's test too, against its own positions and limit, apart
+// from the list's: each particle in turn just past the tight limit, on it and inside it, while
+// the list's test is not raised, and the list's raised while the tight one is not.
+TEST(Kick, DriftMakesTheTightListsDisplacementTest) {
+  for_each_lane_target([] {
+    const std::size_t n = 8 * 3 + 5;
+    const Real dt = 1.0349e-8, h = 0.5 * dt, lim2 = 0.25 * 12.5e-6 * 12.5e-6;
+    const Real lim2t = 0.2025 * 3.125e-6 * 3.125e-6;
+    std::mt19937_64 rng(12);
+    const Particles start = make(rng, n);
+    Particles probe = start;
+    dem::kick::first<true, true>(probe, 0, n, h, dt, 0.7);
+    auto test = [&](const std::vector<dem::Vec3>& xr, Real l2) {
+      bool any = false;
+      for (std::size_t k = 0; k < n; ++k) any |= (probe.x[k] - xr[k]).squaredNorm() > l2;
+      return any;
+    };
+    const std::vector<dem::Vec3> xb(probe.x);  // the list's: nobody moved
+    int raised = 0;
+    for (std::size_t i = 0; i < n; ++i)
+      for (int kind = 0; kind < 5; ++kind) {
+        Particles q = start;
+        std::vector<dem::Vec3> xt(probe.x);
+        const Real d = std::sqrt(lim2t);
+        if (kind == 0) xt[i].x() -= 1.01 * d;
+        if (kind == 1) xt[i].y() -= d;
+        if (kind == 2) xt[i].z() -= 0.99 * d;
+        if (kind == 3) xt[i] -= dem::Vec3(1.001, -1.001, 1.001) * (d / std::sqrt(3.0));
+        if (kind == 4) xt[i] -= dem::Vec3(-0.999, 0.999, 0.999) * (d / std::sqrt(3.0));
+        const bool want = test(xt, lim2t);
+        bool got = !want;
+        const bool list = dem::simd::kick_first(arrays(q), 0, n, h, dt, 0.7, true, true,
+                                                reinterpret_cast<const double*>(xb.data()), lim2,
+                                                reinterpret_cast<const double*>(xt.data()), lim2t, &got);
+        EXPECT_EQ(got, want) << "particle " << i << ", kind " << kind;
+        EXPECT_FALSE(list) << "particle " << i << ", kind " << kind;
+        EXPECT_EQ(std::memcmp(q.x.data(), probe.x.data(), n * sizeof(dem::Vec3)), 0);
+        raised += got;
+      }
+    EXPECT_GE(raised, 2 * int(n));
+    // the list's test raised, the tight one not (its positions where the drift takes them)
+    std::vector<dem::Vec3> far(probe.x);
+    far[n - 1].x() -= 1.01 * std::sqrt(lim2);
+    far[3].y() -= 1.01 * std::sqrt(lim2);
+    Particles q = start;
+    bool got = true;
+    EXPECT_TRUE(dem::simd::kick_first(arrays(q), 0, n, h, dt, 0.7, true, true,
+                                      reinterpret_cast<const double*>(far.data()), lim2,
+                                      reinterpret_cast<const double*>(probe.x.data()), lim2t, &got));
+    EXPECT_FALSE(got);
+  });
+}
+
 }  // namespace
 
 namespace {

@@ -453,9 +453,16 @@ dem::System lattice_in_die() {
 }
 
 /// spacing 0: the lattice in the die (exact_wall: the exact sphere-plate bridge).
+/// What a run's tight list did (the lane pass of a bridge law): its builds, and the fewest
+/// and most pairs it held against the list's.
+struct TightStats {
+  long builds = 0;
+  std::size_t fewest = ~std::size_t(0), most = 0, listed = 0;
+};
+
 template <class L>
 dem::System run_engine(int threads, int steps, Real spacing, bool exact_wall = false, long* most_on_die = nullptr,
-                       double split = 0) {
+                       double split = 0, TightStats* tight = nullptr) {
   omp_set_num_threads(threads);
   dem::System s = spacing > 0 ? lattice(8, spacing) : lattice_in_die();
   const auto pp = L::make(spec_of<L>());
@@ -473,7 +480,13 @@ dem::System run_engine(int threads, int steps, Real spacing, bool exact_wall = f
   for (int k = 0; k < steps; ++k) {
     eng.step(s, dt);
     if (most_on_die) *most_on_die = std::max(*most_on_die, s.loads.n_die);
+    if (tight) {
+      tight->fewest = std::min(tight->fewest, eng.tight_pairs());
+      tight->most = std::max(tight->most, eng.tight_pairs());
+      tight->listed = std::max(tight->listed, eng.list_pairs());
+    }
   }
+  if (tight) tight->builds = eng.tight_builds();
   return s;
 }
 
@@ -525,6 +538,29 @@ TEST(PaperLanes, EnginePairPassSameBitsUnderAnUnevenSplit) {
       });
     }
   }
+}
+
+// The lane pass sweeps and gathers the tight list (the pairs within a quarter skin of touching,
+// or acting): in the runs above it holds fewer pairs than the list and is rebuilt as the
+// particles move (86 builds in the squeezed bed, 16 in the loose one), so the same-bits checks
+// cover its rebuilds; the scalar path has none.
+TEST(PaperLanes, EnginePairPassSweepsTheTightListAndRebuildsIt) {
+  const dem::simd::Target before = dem::simd::active();
+  for (Real spacing : {48e-6, 57e-6}) {
+    for_each_lane_target([&] {
+      TightStats st;
+      run_engine<Law>(2, 600, spacing, false, nullptr, 0, &st);
+      EXPECT_GE(st.builds, 3) << "spacing " << spacing;
+      EXPECT_GT(st.fewest, 0u) << "spacing " << spacing;
+      EXPECT_LT(st.most, st.listed) << "spacing " << spacing;
+    });
+    dem::simd::force(dem::simd::Target::kScalar);
+    TightStats st;
+    run_engine<Law>(2, 600, spacing, false, nullptr, 0, &st);
+    EXPECT_EQ(st.builds, 0) << "the scalar path keeps the list";
+    EXPECT_EQ(st.most, 0u);
+  }
+  dem::simd::force(before);
 }
 
 TEST(PaperLanes, WithoutRollingEnginePairPassSameBitsAsScalarLoop) { check_engine_pairs<LawNoRolling>(); }
