@@ -276,9 +276,10 @@ dem::System lattice_between_punches(bool one_layer) {
 
 template <class L>
 dem::System run_engine(int threads, int steps, Real restitution, bool die = false,
-                       long* most_on_die = nullptr, double split = 0) {
+                       long* most_on_die = nullptr, double split = 0, int side = 8,
+                       std::size_t* listed = nullptr) {
   omp_set_num_threads(threads);
-  dem::System s = die ? lattice_in_die() : lattice(8);
+  dem::System s = die ? lattice_in_die() : lattice(side);
   const dem::Material mat{5170, 9.0e9, 0.29};
   const auto pp = L::make(dem::mix(mat, mat, 0.3, restitution));
   dem::Engine<L> eng(pp, pp, 12.5e-6, 0.0);
@@ -289,6 +290,7 @@ dem::System run_engine(int threads, int steps, Real restitution, bool die = fals
     eng.step(s, dt);
     if (most_on_die) *most_on_die = std::max(*most_on_die, s.loads.n_die);
   }
+  if (listed) *listed = eng.list_pairs();
   return s;
 }
 
@@ -325,6 +327,20 @@ TEST(Lanes, EnginePairPassSameBitsAsScalarLoopWithOneAndTwoThreads) {
 
 // The rows each thread takes follow the threads' measured times: under a fixed uneven split
 // (a tenth of the pairs to one thread, then to the other) the bits stay the reference's.
+// A lattice of 16^3 particles: several chunks of the pass's kChunk pairs a thread, so particles
+// are gathered while later pairs of their thread's rows are still to come (the 8^3 lattice's
+// pairs fit in one chunk).
+TEST(Lanes, EnginePairPassSameBitsOverSeveralChunks) {
+  dem::simd::force(dem::simd::Target::kScalar);
+  std::size_t listed = 0;
+  const dem::System ref = run_engine<ScalarHertzMindlin>(1, 300, 0.5, false, nullptr, 0, 16, &listed);
+  EXPECT_GT(listed, 5 * 1024u);  // kChunk = 2048: more than two chunks at one thread
+  for_each_lane_target([&] {
+    EXPECT_TRUE(same_state(run_engine<Law>(1, 300, 0.5, false, nullptr, 0, 16), ref)) << "1 thread";
+    EXPECT_TRUE(same_state(run_engine<Law>(2, 300, 0.5, false, nullptr, 0, 16), ref)) << "2 threads";
+  });
+}
+
 TEST(Lanes, EnginePairPassSameBitsUnderAnUnevenSplit) {
   dem::simd::force(dem::simd::Target::kScalar);
   const dem::System ref = run_engine<ScalarHertzMindlin>(1, 600, 0.5);
