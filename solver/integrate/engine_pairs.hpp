@@ -164,7 +164,8 @@ inline void Engine<Law>::bridge_lane_rows(System& s, Real dt) {
   const simd::ParticleArrays pa = arrays(s.p);
   const simd::PairArrays pl{list_.i.data(), list_.j.data(), list_.rsum.data(), list_.m_star.data()};
   // the pairs the sweep reads: the tight list's copies of their ends and R_i + R_j
-  const simd::PairArrays ps_list = kTight ? simd::PairArrays{tight_.i.data(), tight_.j.data(), tight_.rsum.data(), nullptr} : pl;
+  const simd::PairArrays ps_list =
+      kTight ? simd::PairArrays{tight_.i.data(), tight_.j.data(), tight_.rsum.data(), nullptr} : pl;
   const Index* const kmap = kTight ? tight_.k.data() : nullptr;
   const simd::PaperParams kp = BridgeLaneKernel<Law>::params(pp_);
   const simd::PaperLayout layout = BridgeLaneKernel<Law>::layout();

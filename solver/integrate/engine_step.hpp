@@ -45,7 +45,8 @@ inline void Engine<Law>::step_impl(System& s, Real dt) {
   const double* xb = lanes ? reinterpret_cast<const double*>(verlet_.build_positions(n)) : nullptr;
   const double lim2 = verlet_.rebuild_limit2();
   // and the tight list's, against its own positions (a margin of a tenth of its skin)
-  const double* xt = xb && tight_.valid && tight_.x_build.size() == n ? reinterpret_cast<const double*>(tight_.x_build.data()) : nullptr;
+  const bool tight_test = xb && tight_.valid && tight_.x_build.size() == n;
+  const double* xt = tight_test ? reinterpret_cast<const double*>(tight_.x_build.data()) : nullptr;
   const double lim2t = 0.2025 * tight_skin_ * tight_skin_;  // (0.45 skin_t)^2
   int moved = 0, moved_t = 0;
   team([&](std::size_t t, std::size_t nt) {

@@ -197,8 +197,9 @@ std::size_t paper_die(const Index* cand, std::size_t q0, std::size_t q1, double 
 /// local damping alpha when damp, the rotation when rot: v += h/m F, x += dt v, w += h/I T.
 /// With x_build (3 doubles a particle, the list's positions at its last build), true when a
 /// particle's new position is more than sqrt(lim2) from it: VerletList::needs_rebuild's test,
-/// made while the positions are in registers (false without x_build). With x_tight too (the
-/// tight list's positions at its build), *moved_tight says the same of x_tight and lim2t.
+/// made while the positions are in registers (false without x_build). With x_build, x_tight
+/// (the tight list's positions at its build) and moved_tight, *moved_tight says the same of
+/// x_tight and lim2t.
 bool kick_first(const ParticleArrays& p, std::size_t i0, std::size_t i1, double h, double dt,
                 double alpha, bool damp, bool rot, const double* x_build = nullptr, double lim2 = 0,
                 const double* x_tight = nullptr, double lim2t = 0, bool* moved_tight = nullptr);

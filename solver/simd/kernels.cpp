@@ -279,7 +279,7 @@ bool first_range(const ParticleArrays& p, std::size_t i0, std::size_t i1, double
 template <bool kDamp, bool kRot>
 bool first_range(const ParticleArrays& p, std::size_t i0, std::size_t i1, double h, double dt, double alpha,
                  const double* x_build, double lim2, const double* x_tight, double lim2t, bool* any_t) {
-  if (x_build && x_tight)
+  if (x_build && x_tight && any_t)
     return first_range<kDamp, kRot, true, true>(p, i0, i1, h, dt, alpha, x_build, lim2, x_tight, lim2t, any_t);
   return x_build ? first_range<kDamp, kRot, true>(p, i0, i1, h, dt, alpha, x_build, lim2)
                  : first_range<kDamp, kRot, false>(p, i0, i1, h, dt, alpha, nullptr, 0);
